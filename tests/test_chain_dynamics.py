@@ -127,7 +127,7 @@ def test_free_vibration_with_the_averaged_inverter_shows_rk4_dispersion(free_cha
     # mode 6 (1088 Hz): more than a bin, so the measured peak tells the numerical frequency from the
     # physical one. (The pinion mode, omega h = 1.36, loses 4 % of its amplitude per step and is gone.)
     p, ma = free_chain
-    s, r = free_run(p, "averaged", averaged_max_step=100e-6)
+    s, r = free_run(p, "averaged", averaged_max_step=100e-6, averaged_integrator="rk4")
     Ts = 1.0 / (2.0 * p.inverter.f_carrier)
     h = Ts / math.ceil(Ts / s.solver.averaged_max_step - 1e-9)
     peaks = mode_peaks(free_chain, r, range(2, 7))
@@ -135,6 +135,23 @@ def test_free_vibration_with_the_averaged_inverter_shows_rk4_dispersion(free_cha
         assert f == pytest.approx(rk4_frequency(ma.frequency_hz[m - 1], h), abs=0.25 * df), m
     f6, df = peaks[6]
     assert ma.frequency_hz[5] - f6 > df  # the shift is resolved
+
+
+def test_free_vibration_with_the_exponential_integrator_has_no_dispersion(free_chain):
+    # The exponential integrator propagates the linear chain with exp(hL): every mode turns at its own
+    # frequency at any step. At h = T_s/8 = 86 us (where the recorder's cubic interpolation still
+    # follows the pinion mode) RK4 would turn the pinion mode (omega h = 1.19) 20 Hz slow, 20 bins, and
+    # damp it by 1.6 % per step (1e-8 in 0.1 s); here all six modes ring through the record at the modal
+    # frequencies.
+    p, ma = free_chain
+    Ts = 1.0 / (2.0 * p.inverter.f_carrier)
+    _, r = free_run(p, "averaged", averaged_max_step=Ts / 8 * (1 + 1e-9), averaged_integrator="exponential")
+    peaks = mode_peaks(free_chain, r, range(2, 8))
+    for m, (f, df) in peaks.items():
+        f0 = ma.frequency_hz[m - 1]
+        assert f == pytest.approx(f0, abs=0.25 * df), m  # the same 0.25 bin as at switching level
+    f7 = ma.frequency_hz[6]
+    assert f7 - rk4_frequency(f7, Ts / 8) > 10 * peaks[7][1]  # what RK4 would have shown
 
 
 def test_free_chain_accelerates_as_a_rigid_body(free_chain, free_switching):

@@ -30,14 +30,23 @@ import pytest
 from raildrive.parameters import load_params
 from raildrive.scenarios import load_scenario
 from raildrive.simulation import simulate
+from raildrive.simulation.assembly import integrator
 
 
 def rtol_step_end(s, r):
     """Ten times RK4's relative error for the flux rotation over the run's largest step (see above)."""
-    h = s.solver.max_step if s.solver.inverter == "switching" else s.solver.averaged_max_step
+    h = integrator(s)[1]
     f_1 = s.bench.frequency if s.mode == "bench" else np.nanmax(np.abs(r["f_1"]))
     omega_1 = 2.0 * np.pi * f_1
     return 10.0 * (h * omega_1) ** 4 / 120.0 + 1e-12
+
+
+#: Balance residual allowed with the exponential integrator (fraction of the throughput). Its chain and
+#: rotor-flux rotation are exact, but the energy integrals are RK4 quadratures of the power at the stage
+#: states, while the kHz chain modes turn by up to 1.5 periods within a step: the residual is the
+#: quadrature error of that ringing, measured 6e-8 .. 3.3e-6 at one step per sample and falling at
+#: fourth order with the step (test below). A wrong factor or a missing term shows up at >= 1e-4.
+RTOL_EXPONENTIAL = 1e-5
 
 
 @pytest.fixture(scope="module")
@@ -73,13 +82,24 @@ def residuals(r):
     return electrical, mechanical, vehicle, throughput
 
 
-@pytest.fixture(scope="module", params=["switching", "averaged"])
+SOLVERS = {
+    "switching": {"solver.inverter": "switching"},
+    "averaged-rk4": {"solver.inverter": "averaged", "solver.averaged_integrator": "rk4", "outputs.rate": 10000.0},
+    "averaged-exponential": {"solver.inverter": "averaged", "solver.averaged_integrator": "exponential"},
+}
+
+
+@pytest.fixture(scope="module", params=list(SOLVERS))
 def runs(request, params):
     out = {}
     for case, (name, overrides) in CASES.items():
-        s = load_scenario(name, {**overrides, "solver.inverter": request.param})
+        s = load_scenario(name, {**overrides, **SOLVERS[request.param]})
         out[case] = (s, simulate(params, s))
     return out
+
+
+def rtol(s, r):
+    return RTOL_EXPONENTIAL if integrator(s)[0] == "exponential" else rtol_step_end(s, r)
 
 
 @pytest.mark.parametrize("case", list(CASES))
@@ -88,7 +108,7 @@ def test_balance_at_the_end_of_the_run(runs, case):
     assert r.time[-1] == pytest.approx(s.duration)  # the last sample is the last step's end
     el, mech, veh, throughput = residuals(r)
     assert throughput > 0
-    tol = rtol_step_end(s, r) * throughput
+    tol = rtol(s, r) * throughput
     assert abs(el[-1]) <= tol
     assert abs(mech[-1]) <= tol
     if s.mode == "vehicle":
@@ -104,9 +124,23 @@ def test_electrical_balance_at_every_sample(params, runs, case):
     m = params.motor
     sigma_L1 = m.L_1 - m.L_h**2 / m.L_2
     u_max = 2.0 / 3.0 * params.inverter.U_dc
-    h = s.solver.max_step if s.solver.inverter == "switching" else s.solver.averaged_max_step
+    h = integrator(s)[1]
     bound = h**2 / 8.0 * 1.5 * u_max**2 / sigma_L1  # interpolation error of E_mag (module docstring)
-    assert np.max(np.abs(el)) <= bound + rtol_step_end(s, r) * residuals(r)[3]
+    assert np.max(np.abs(el)) <= bound + rtol(s, r) * residuals(r)[3]
+
+
+def test_exponential_balance_residual_falls_at_fourth_order(params):
+    """The exponential integrator's balance residual is a step error, not a missing term: it falls at
+    fourth order when the step is halved (measured 2.6e-6 -> 1.9e-7 of the throughput, ratio 14)."""
+    name, overrides = CASES["acceleration"]
+    Ts = 0.5 / params.inverter.f_carrier
+    res = []
+    for h in (Ts, Ts / 2):
+        s = load_scenario(name, {**overrides, **SOLVERS["averaged-exponential"], "solver.averaged_max_step": h})
+        el, mech, veh, throughput = residuals(simulate(params, s))
+        res.append((abs(el[-1]) / throughput, abs(mech[-1]) / throughput, abs(veh[-1]) / throughput))
+    for coarse, fine in zip(res[0], res[1], strict=True):
+        assert fine <= coarse / 8.0, res  # at least third order; fourth measured
 
 
 def test_the_terms_are_not_trivial(runs):

@@ -61,12 +61,13 @@ def order(errors: list[float], steps: list[int]) -> list[float]:
 FINAL_STATE = ["psi_2", "i_1q", "omega_R", "E_dc", "torque_k_R"]
 
 
-def refinement(params, inverter: str, h_max: float, factors=(1, 2, 4, 16)):
+def refinement(params, inverter: str, h_max: float, factors=(1, 2, 4, 16), integrator: str = "rk4"):
     key = "max_step" if inverter == "switching" else "averaged_max_step"
     runs = {}
     for q in factors:
-        s = load_scenario("constant-speed", {"duration": 0.3, "outputs.start": 0.0,
-                                             "solver.inverter": inverter, f"solver.{key}": h_max / q})
+        s = load_scenario("constant-speed", {"duration": 0.3, "outputs.start": 0.0, "outputs.rate": 10000.0,
+                                             "solver.inverter": inverter, f"solver.{key}": h_max / q,
+                                             "solver.averaged_integrator": integrator})
         runs[q] = simulate(params, s)
     return runs
 
@@ -79,6 +80,13 @@ def switching_runs(params):
 @pytest.fixture(scope="module")
 def averaged_runs(params):
     return refinement(params, "averaged", 150e-6)
+
+
+@pytest.fixture(scope="module")
+def exponential_runs(params):
+    # the default: one step per control sample (T_s = 690 us), then T_s/2, T_s/4 and T_s/16
+    Ts = 0.5 / params.inverter.f_carrier
+    return refinement(params, "averaged", Ts * (1.0 + 1e-9), integrator="exponential")
 
 
 def test_state_converges_at_fourth_order_at_switching_level(switching_runs):
@@ -125,6 +133,28 @@ def test_default_step_is_within_one_percent_of_four_times_finer(switching_runs, 
     # The averaged inverter has no PWM ripple: its "line" is the sample-and-hold residue, ~1e-5 of the
     # RMS; only the RMS is a meaningful figure there.
     assert err["error_rms"] <= 0.01
+
+
+def test_exponential_default_step_is_within_one_percent_of_four_times_finer(exponential_runs):
+    # The averaged default: one ETDRK4 step per control sample. Measured: RMS 3e-7.
+    err = compare(exponential_runs[1], exponential_runs[4], "torque_k_R", window_s=0.2)
+    assert err["error_rms"] <= 0.01
+    assert err["error_ripple"] <= 0.01
+
+
+def test_state_converges_at_fourth_order_with_the_exponential_integrator(exponential_runs):
+    # ETDRK4 is of classical order 4 and is exact for the linear chain and the rotor-flux rotation, so
+    # what converges is the error of the stage quadrature of the remainder (motor torque, creep force
+    # beyond its linearisation, the machine's resistive terms). Measured orders 3.97 .. 4.04; the
+    # default step's state error after 0.3 s is at most 2e-5 (psi_2; 4e-6 for the pinion torque).
+    runs = exponential_runs
+    ref = runs[16]
+    steps = [runs[q].metadata["steps"] for q in (1, 2, 4)]
+    for name in ("psi_2", "i_1q", "omega_R", "E_dc", "torque_k_R"):
+        err = [abs(runs[q][name][-1] - ref[name][-1]) for q in (1, 2, 4)]
+        for p in order(err, steps):
+            assert 3.5 <= p <= 5.0, (name, err, p)
+        assert err[0] <= 1e-4 * abs(ref[name][-1])
 
 
 def test_state_converges_at_fourth_order_with_the_averaged_inverter(averaged_runs):
@@ -175,15 +205,40 @@ def test_acceleration_from_standstill(params, stability_factor):
         np.testing.assert_allclose(w[loaded], w_lin, rtol=0.03)
 
 
+def test_exponential_integrator_from_standstill(params):
+    # The creep contact at standstill (lambda ~ 7e4 1/s, lambda T_s ~ 50) sits in the exponential
+    # integrator's linear operator: one step per control sample from the first one, and the same
+    # quasi-static creep as with RK4's small steps. The operators are computed again only when a
+    # wheel's creep slope has left the band around the one in them (a few times here).
+    s = load_scenario("acceleration", {"duration": 1.5, "solver.inverter": "averaged"})
+    r = simulate(params, s)
+    Ts = 0.5 / params.inverter.f_carrier
+    assert r.metadata["steps"] == math.ceil(s.duration / Ts - 1e-9)
+    assert 1 <= r.metadata["operator_refreshes"] <= 20
+    ref = simulate(params, load_scenario("acceleration", {"duration": 1.5, "solver.inverter": "averaged",
+                                                           "solver.averaged_integrator": "rk4"}))
+    v = r["v"]
+    assert np.all(np.diff(v) >= -1e-12)
+    assert v[-1] == pytest.approx(ref["v"][-1], rel=1e-6)
+    for wheel in ("W1", "W2"):
+        w, w_ref = r[f"slip_{wheel}"], ref[f"slip_{wheel}"]
+        assert np.all(w >= -1e-7)
+        # after the start-up transient of the first samples (the loop's first torque), the creep agrees
+        # within 1e-3 of its largest value (measured 1e-5)
+        late = r.time > 0.05
+        assert np.max(np.abs(w[late] - w_ref[late])) <= 1e-3 * np.max(w_ref)
+
+
 # -- divergence -----------------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize(("inverter", "key"), [("averaged", "averaged_max_step"), ("switching", "max_step")])
 def test_divergence_names_time_and_state(params, inverter, key):
-    # A valid but nonsensical step: 1 ms against the pinion mode's 2.2 kHz (omega h ~ 10, beyond RK4's
-    # stability limit of 2.8 on the imaginary axis) makes the chain blow up within a few ms.
+    # A valid but nonsensical step for RK4: 1 ms against the pinion mode's 2.2 kHz (omega h ~ 10, beyond
+    # RK4's stability limit of 2.8 on the imaginary axis) makes the chain blow up within a few ms. (The
+    # exponential integrator takes such steps: the chain is exact in it.)
     s = load_scenario("constant-speed", {"duration": 0.05, "outputs.start": 0.0, "solver.inverter": inverter,
-                                         f"solver.{key}": 1e-3})
+                                         f"solver.{key}": 1e-3, "solver.averaged_integrator": "rk4"})
     with pytest.raises(DivergenceError) as info:
         simulate(params, s)
     e = info.value
@@ -197,11 +252,12 @@ def test_divergence_names_time_and_state(params, inverter, key):
 # -- chunked runs and determinism -----------------------------------------------------------------
 
 
-def noisy(params, seed: int, chunk_s: float = 10.0, progress=None):
+def noisy(params, seed: int, chunk_s: float = 10.0, progress=None, inverter: str = "switching"):
     """A run whose result depends on the random measurement noise: with a 10 m/s noise on the speed
     measurement the anti-slip protection trips at a random time, or not at all."""
     s = load_scenario("acceleration", {"duration": 0.5, "initial_speed": 5.0, "solver.seed": seed,
-                                       "outputs.fast": True, "parameters": {"antislip.speed_noise": 10.0}})
+                                       "outputs.fast": True, "parameters": {"antislip.speed_noise": 10.0},
+                                       "solver.inverter": inverter})
     return simulate(params, s, chunk_s=chunk_s, progress=progress)
 
 
@@ -245,3 +301,11 @@ def test_chunked_run_is_identical_to_one_chunk(params, seeded):
     assert_identical(chunked, runs[seed])
     assert len(calls) == math.ceil(0.5 / 0.0371)
     assert calls == sorted(calls) and calls[-1] == pytest.approx(0.5)
+
+
+def test_chunked_exponential_run_is_identical_to_one_chunk(params):
+    # the exponential integrator's operators (and the creep slopes they were made for) carry over a pause
+    one = noisy(params, 1, inverter="averaged")
+    chunked = noisy(params, 1, chunk_s=0.0371, inverter="averaged")
+    assert one.metadata["operator_refreshes"] >= 1
+    assert_identical(chunked, one)

@@ -21,6 +21,8 @@ from .analysis.spectra import amplitude_spectrum
 from .parameters import DriveParams, load_params
 from .scenarios import Scenario, load_scenario
 from .simulation import Result, simulate
+from .simulation.assembly import integrator, step_length
+from .simulation.wheelset import resolve
 
 
 def _ripple_line(result: Result, channel: str, window_s: float, f_min: float) -> tuple[float, float]:
@@ -65,8 +67,8 @@ def _case(name: str, params: DriveParams, scenario: Scenario, channel: str, repe
         walls.append(float(run.metadata["wall_time_s"]))
     rss = _rss_mb()
     step_key = "averaged_max_step" if scenario.solver.inverter == "averaged" else "max_step"
-    finer = scenario.model_copy(update={"solver": scenario.solver.model_copy(
-        update={step_key: getattr(scenario.solver, step_key) / 4.0})})
+    h = step_length(resolve(params, scenario), scenario)
+    finer = scenario.model_copy(update={"solver": scenario.solver.model_copy(update={step_key: h / 4.0})})
     ref = simulate(params, finer)
     err = compare(run, ref, channel)
     simulated = float(run.metadata["simulated_s"])  # the run may end early at its stop speed
@@ -80,7 +82,9 @@ def _case(name: str, params: DriveParams, scenario: Scenario, channel: str, repe
         "wall_s_all": walls,
         "realtime_factor_median": simulated / float(np.median(walls)),
         "steps": int(run.metadata["steps"]),
-        "max_step_s": getattr(scenario.solver, step_key),
+        "max_step_s": h,
+        "integrator": integrator(scenario)[0],
+        "operator_refreshes": run.metadata.get("operator_refreshes"),
         "reference_wall_s": float(ref.metadata["wall_time_s"]),
         "error_vs_reference": max(err["error_rms"], err["error_ripple"]),
         "peak_rss_mb_after_run": rss,
@@ -108,10 +112,10 @@ def run_bench(duration: float = 30.0, params: DriveParams | None = None, repeats
     simulate(params, load_scenario("acceleration", {"duration": 0.01}))  # compile or load from cache
     compile_s = time.perf_counter() - t0
     stats = run_kernel.stats
+    averaged = load_scenario("acceleration", {**overrides, "solver.inverter": "averaged"})  # records at 1 kHz
     cases = [
         _case("acceleration-switching", params, base, "torque_k_R", repeats),
-        _case("acceleration-averaged", params, base.model_copy(update={"solver": base.solver.model_copy(
-            update={"inverter": "averaged"})}), "torque_k_R", repeats),
+        _case("acceleration-averaged", params, averaged, "torque_k_R", repeats),
     ]
     return {
         "cases": cases,

@@ -53,6 +53,41 @@ def polach(w, v, Q, creep_stiffness, v_min, k_A, k_S, mu_0, A, B):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def polach_slope(w, v, Q, creep_stiffness, v_min, k_A, k_S, mu_0, A, B):
+    """Slope ``dF/dw`` of :func:`polach` (N·s/m), analytic.
+
+    With ``kappa = pi G a b c11 / (4 Q |v|)``, ``eps = kappa |w| / mu`` and
+    ``g(eps) = k_A eps / (1 + (k_A eps)²) + arctan(k_S eps)``, ``F = sign(w) 2 Q mu g / pi`` gives
+    ``dF/dw = 2Q/pi (mu' g + mu g' deps/d|w|)``, ``deps/d|w| = kappa/mu (1 - |w| mu'/mu)``,
+    ``mu' = -B mu_0 (1 - A) exp(-B |w|)``, ``g' = k_A (1 - (k_A eps)²) / (1 + (k_A eps)²)² + k_S / (1 + (k_S eps)²)``.
+    """
+    if Q <= 0.0:
+        return 0.0
+    vv = abs(v)
+    if vv < v_min:
+        vv = v_min
+    aw = abs(w)
+    ex = (1.0 - A) * math.exp(-B * aw)
+    mu = mu_0 * (ex + A)
+    dmu = -B * mu_0 * ex
+    kappa = math.pi * creep_stiffness / (4.0 * Q * vv)
+    eps = kappa * aw / mu
+    ka = k_A * eps
+    ks = k_S * eps
+    g = ka / (1.0 + ka * ka) + math.atan(ks)
+    dg = k_A * (1.0 - ka * ka) / ((1.0 + ka * ka) * (1.0 + ka * ka)) + k_S / (1.0 + ks * ks)
+    deps = kappa / mu * (1.0 - aw * dmu / mu)
+    return 2.0 * Q / math.pi * (dmu * g + mu * dg * deps)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def creep_slope_row(w, v, Q, creep_stiffness, v_min, conds, j):
+    """:func:`polach_slope` with the condition in row ``j`` of a 2-D table."""
+    return polach_slope(w, v, Q, creep_stiffness, v_min, conds[j, K_A], conds[j, K_S], conds[j, MU_0],
+                        conds[j, A_RATIO], conds[j, B_DECAY])
+
+
+@njit(cache=True, nogil=True, inline="always")
 def creep_force(w: float, v: float, Q: float, creep_stiffness: float, v_min: float, cond: np.ndarray) -> float:
     """Longitudinal creep force of one wheel (N), positive in traction.
 

@@ -47,10 +47,21 @@ class Bench(ParamModel):
     frequency: float = quantity(unit="Hz", description="supply frequency", gt=0)
 
 
+#: Default output rate of averaged runs (Hz): their content ends at the control's Nyquist frequency (725 Hz),
+#: and the exponential integrator steps one control sample, so recorded samples come from its interpolant.
+AVERAGED_OUTPUT_RATE = 1000.0
+
+
 class Outputs(ParamModel):
     """What the recorder keeps."""
 
-    rate: float = quantity(10000.0, unit="Hz", description="sampling rate of the default channels", gt=0)
+    rate: float = quantity(
+        10000.0,
+        unit="Hz",
+        description="sampling rate of the default channels (default 10 kHz; 1 kHz with the averaged inverter, "
+        "whose recorded samples are interpolated within steps of one control sample)",
+        gt=0,
+    )
     fast: bool = Field(False, description="also keep full-rate electrical channels (for PWM spectra)")
     fast_rate: float = quantity(200000.0, unit="Hz", description="sampling rate of the full-rate channels", gt=0)
     start: float = quantity(0.0, unit="s", description="record from this time on", ge=0)
@@ -63,8 +74,19 @@ class Solver(ParamModel):
         "switching", description="switching-level PWM, or the mean voltage of each sample"
     )
     max_step: float = quantity(50e-6, unit="s", description="largest integration step (RK4)", gt=0, le=1e-3)
-    averaged_max_step: float = quantity(
-        150e-6, unit="s", description="largest integration step with the averaged inverter", gt=0, le=1e-3
+    averaged_integrator: Literal["exponential", "rk4"] = Field(
+        "exponential",
+        description="integrator of the averaged inverter: 'exponential' (ETDRK4: the chain exact, the creep "
+        "contact linearised, one step per control sample) or 'rk4' (classical RK4, steps bounded by the "
+        "pinion mode and the creep stiffness)",
+    )
+    averaged_max_step: float | None = quantity(
+        None,
+        unit="s",
+        description="largest integration step with the averaged inverter (default: 1 ms, i.e. one step per "
+        "control sample, with the exponential integrator; 150 µs with rk4)",
+        gt=0,
+        le=1e-3,
     )
     stability_factor: float = quantity(
         2.0,
@@ -75,7 +97,6 @@ class Solver(ParamModel):
         le=2.78,
     )
     seed: int = Field(0, description="seed of the measurement noise", ge=0)
-
 
 class Scenario(ParamModel):
     """A simulation scenario of one wheelset drive."""
@@ -106,6 +127,19 @@ class Scenario(ParamModel):
     bench: Bench | None = None
     outputs: Outputs = Outputs()
     solver: Solver = Solver()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_output_rate(cls, data: Any) -> Any:
+        """Without an explicit ``outputs.rate``, averaged runs record at 1 kHz (see :class:`Outputs`)."""
+        if not isinstance(data, dict):
+            return data
+        solver = data.get("solver")
+        inverter = solver.get("inverter") if isinstance(solver, dict) else getattr(solver, "inverter", None)
+        outputs = data.get("outputs")
+        if inverter == "averaged" and (outputs is None or (isinstance(outputs, dict) and "rate" not in outputs)):
+            data = {**data, "outputs": {**(outputs or {}), "rate": AVERAGED_OUTPUT_RATE}}
+        return data
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:

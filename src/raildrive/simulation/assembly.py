@@ -100,6 +100,35 @@ def check_scenario_against_params(params: DriveParams, scenario: Scenario, label
                     f"(known: {sorted(params.contact.conditions)})", file=label, key=f"events.{j}.condition")
 
 
+def integrator(scenario: Scenario) -> tuple[str, float]:
+    """The kernel's integrator for this scenario and its step bound (s).
+
+    ``"exponential"`` (ETDRK4, :mod:`raildrive.simulation.exponential`) for averaged runs of the drive
+    (default bound 1 ms: one step per control sample); ``"rk4"`` otherwise: at switching level (bound
+    ``max_step``, steps also cut at the switching instants), with ``averaged_integrator = "rk4"``, and
+    on the bench, whose rotor is held (default averaged bound 150 µs).
+    """
+    solver = scenario.solver
+    if solver.inverter == "switching":
+        return "rk4", solver.max_step
+    exponential = solver.averaged_integrator == "exponential" and scenario.mode != "bench"
+    default = 1e-3 if exponential else 150e-6
+    bound = solver.averaged_max_step if solver.averaged_max_step is not None else default
+    return ("exponential" if exponential else "rk4"), bound
+
+
+def step_length(params: DriveParams, scenario: Scenario) -> float:
+    """The averaged inverter's integration step (s): the control sample in equal steps within the bound.
+
+    At switching level the steps are also cut at the switching instants; this returns the bound then.
+    """
+    _, bound = integrator(scenario)
+    if scenario.solver.inverter == "switching":
+        return bound
+    Ts = 0.5 / params.inverter.f_carrier
+    return Ts / math.ceil(Ts / bound - 1e-9)
+
+
 def assemble(params: DriveParams, scenario: Scenario,
              detector_coeffs: tuple[float, float, float, float, float] | None = None) -> KernelInputs:
     """Pack parameters and scenario into :class:`KernelInputs`."""
@@ -126,7 +155,7 @@ def assemble(params: DriveParams, scenario: Scenario,
     i = chain.gear_ratio
     solver = scenario.solver
     averaged = solver.inverter == "averaged"
-    h_max = solver.averaged_max_step if averaged else solver.max_step
+    method, h_max = integrator(scenario)
 
     pm = pack_motor(params.motor)
     pv = pack_vehicle(params.vehicle, scenario.gradient)
@@ -197,6 +226,7 @@ def assemble(params: DriveParams, scenario: Scenario,
     ps[sl.S_FAST_DT] = 1.0 / scenario.outputs.fast_rate
     ps[sl.S_FAST_ON] = 1.0 if scenario.outputs.fast else 0.0
     ps[sl.S_SEED] = solver.seed
+    ps[sl.S_EXPONENTIAL] = 1.0 if method == "exponential" else 0.0
 
     span = max(scenario.duration - scenario.outputs.start, 0.0)
     n_out = math.floor(span * scenario.outputs.rate + 1e-9) + 1

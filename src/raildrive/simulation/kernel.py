@@ -34,32 +34,40 @@ from ..control.layout import (
     S_THETA,
 )
 from ..control.vector import control_step
-from ..models.adhesion import creep_force_row
-from ..models.inverter import averaged_legs, clarke_legs, modulate, switching_instants
-from ..models.motor import R1, R2, currents, flux_derivatives, torque
-from ..models.vehicle import GRADE_ACC, M_TOTAL, running_resistance
+from ..models.adhesion import creep_force_row, creep_slope_row
+from ..models.inverter import averaged_legs, modulate, switching_instants
+from ..models.motor import currents, torque
+from ..models.vehicle import M_TOTAL
+from .exponential import (
+    REFRESH_ABS,
+    REFRESH_REL,
+    add_creep,
+    balance_scale,
+    chain_operator,
+    etd_operators,
+    etd_step,
+    sparse_rows,
+)
 from .layout import (
     D_AS_FIRST,
+    D_C_LIN1,
+    D_C_LIN2,
     D_DET_FIRST,
     D_FAST_BASE,
     D_FULL,
+    D_H_OPS,
     D_I_FAIL,
     D_K,
     D_N_FAST,
     D_N_OUT,
     D_OUT_BASE,
+    D_REFRESHES,
     D_STATUS,
     D_STEPS,
     D_STOPPED,
     D_T_FAIL,
     D_V_FAIL,
-    E_CU,
-    E_DAMP,
     E_DC,
-    E_EM,
-    E_RES,
-    E_SLIP,
-    E_TRAC,
     MODE_BENCH,
     MODE_VEHICLE,
     N_FIXED,
@@ -80,6 +88,7 @@ from .layout import (
     P_RIP_W,
     P_STOP,
     P_VMIN,
+    S_EXPONENTIAL,
     S_FAST_DT,
     S_FAST_ON,
     S_H_MAX,
@@ -92,89 +101,11 @@ from .layout import (
     UI_A,
     UI_B,
 )
+from .plant import derivatives, supply_voltage
 
 SQRT3 = math.sqrt(3.0)
 OMEGA_RUNAWAY = 5000.0  # rad/s: no wheelset-drive mass turns this fast (about 48 000 rpm)
 FLUX_RUNAWAY = 100.0  # Wb
-
-
-@njit(cache=True, nogil=True, inline="always")
-def supply_voltage(t, legs, pp):
-    """Stator voltage vector (V) at time ``t`` for normalised leg voltages ``legs``."""
-    if pp[P_BENCH_SINE] > 0.0:
-        w = pp[P_BENCH_W]
-        return pp[P_BENCH_U] * math.cos(w * t), pp[P_BENCH_U] * math.sin(w * t)
-    half = pp[P_HALF_UDC]
-    if pp[P_RIP_A] > 0.0:
-        half *= 1.0 + pp[P_RIP_A] * math.sin(pp[P_RIP_W] * t)
-    return clarke_legs(legs[0], legs[1], legs[2], half)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def derivatives(t, y, dy, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
-                wheel_idx, wheel_Q, cond, work):
-    """Right-hand side of the plant: motor, chain, contact, vehicle and the energy integrals."""
-    om0 = 4 + n
-    iv = 4 + 2 * n
-    ie = iv + 2
-    mode = int(pp[P_MODE])
-    irot = int(pp[P_IROT])
-    ua, ub = supply_voltage(t, legs, pp)
-    omega_R = y[om0 + irot]
-    i1a, i1b, i2a, i2b = flux_derivatives(y[0], y[1], y[2], y[3], ua, ub, omega_R, pm, dy, 0)
-    m_e = torque(y[0], y[1], i1a, i1b, pm)
-    for j in range(n):
-        work[j] = 0.0
-    work[irot] = m_e
-    p_damp = 0.0
-    for r in range(sp_a.shape[0]):
-        a = sp_a[r]
-        b = sp_b[r]
-        d = sp_ba[r] * y[4 + a] + sp_bb[r] * y[4 + b]
-        dd = sp_ba[r] * y[om0 + a] + sp_bb[r] * y[om0 + b]
-        cd = sp_c[r] * dd
-        tq = sp_k[r] * d + cd
-        work[a] -= sp_ba[r] * tq
-        work[b] -= sp_bb[r] * tq
-        p_damp += cd * dd
-    v = y[iv]
-    r_w = pp[P_RADIUS]
-    f_tot = 0.0
-    p_slip = 0.0
-    for j in range(2):
-        wi = wheel_idx[j]
-        w = r_w * y[om0 + wi] - v
-        f = creep_force_row(w, v, wheel_Q[j], pp[P_CREEP], pp[P_VMIN], cond, j)
-        work[wi] -= f * r_w
-        f_tot += f
-        p_slip += f * w
-    if mode == MODE_BENCH:
-        for j in range(2 * n + 2):
-            dy[4 + j] = 0.0
-        f_tot = 0.0
-        p_slip = 0.0
-        p_damp = 0.0
-    else:
-        for j in range(n):
-            dy[4 + j] = y[om0 + j]
-            dy[om0 + j] = work[j] * Jinv[j]
-        if mode == MODE_VEHICLE:
-            dy[iv] = (f_tot - running_resistance(v, pv)) / pv[M_TOTAL] - pv[GRADE_ACC]
-        else:
-            dy[iv] = 0.0
-        dy[iv + 1] = v
-    dy[ie + E_DC] = 1.5 * (ua * i1a + ub * i1b)
-    dy[ie + E_CU] = 1.5 * (pm[R1] * (i1a * i1a + i1b * i1b) + pm[R2] * (i2a * i2a + i2b * i2b))
-    dy[ie + E_EM] = m_e * omega_R  # on the bench this work goes into the machine holding the rotor
-    dy[ie + E_DAMP] = p_damp
-    dy[ie + E_SLIP] = p_slip
-    dy[ie + E_TRAC] = f_tot * v
-    if mode == MODE_VEHICLE:
-        dy[ie + E_RES] = (running_resistance(v, pv) + pv[M_TOTAL] * pv[GRADE_ACC]) * v
-    else:
-        dy[ie + E_RES] = 0.0
-    dy[ie + UI_A] = ua
-    dy[ie + UI_B] = ub
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -407,6 +338,35 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
     room_out = int(Ts / out_dt) + 3  # rows one half period can fill, with margin
     room_fast = int(Ts / fast_dt) + 3
     diag[D_FULL] = 0.0
+    # exponential integrator of the averaged inverter (see .exponential): operators and their state
+    use_etd = averaged and mode != MODE_BENCH and ps[S_EXPONENTIAL] > 0.0
+    m_z = 2 * n + 1
+    L0 = np.zeros((m_z, m_z))
+    L = np.zeros((m_z, m_z))
+    ops = np.zeros((2, m_z, m_z))  # exp(hL), exp(hL/2), transposed
+    weights = np.zeros((4, 4, m_z))  # Q, P1, P2, P3, transposed
+    E = ops[0]
+    E2 = ops[1]
+    Qop = weights[0]
+    P1 = weights[1]
+    P2 = weights[2]
+    P3 = weights[3]
+    rows = np.array([n + irot, n + wheel_idx[0], n + wheel_idx[1], 2 * n], dtype=np.int64)
+    sparse = np.zeros((4, m_z + 2), dtype=np.int64)
+    zs = np.zeros((3, m_z))
+    Ns = np.zeros((4, 4))
+    scale = np.ones(m_z)
+    c_lin = np.zeros(2)
+    r_w = pp[P_RADIUS]
+    if use_etd:
+        chain_operator(n, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c, L0)
+        balance_scale(L0, n, scale)
+        c_lin[0] = diag[D_C_LIN1]
+        c_lin[1] = diag[D_C_LIN2]
+        if diag[D_H_OPS] > 0.0:  # resuming: the same operators as before the pause
+            add_creep(L0, L, n, c_lin, wheel_idx, r_w, Jinv, pv[M_TOTAL], mode == MODE_VEHICLE)
+            sparse_rows(L, rows, sparse)
+            etd_operators(L, diag[D_H_OPS], rows, scale, E, E2, Qop, P1, P2, P3)
     while True:
         t_k = k * Ts
         if t_k >= t_stop - 1e-12:
@@ -465,9 +425,9 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
             t0 = t_k + t_a
             t1 = min(t_k + t_b, t_end)
             if t1 > t0:
-                # step bound from the contact's creep stiffness at this speed
+                # step bound from the contact's creep stiffness at this speed (the exponential integrator has none)
                 h_lim = h_max
-                if mode != MODE_BENCH:
+                if mode != MODE_BENCH and not use_etd:
                     lam = pp[P_LAMBDA0] / max(abs(y[iv]), pp[P_VMIN])
                     if ps[S_STAB] / lam < h_lim:
                         h_lim = ps[S_STAB] / lam
@@ -482,8 +442,33 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
                             interp_condition(ts, fr_t[j], fr_c[j], fr_n[j], cond[j])
                     for j in range(N):
                         y_prev[j] = y[j]
-                    rk4_step(ts, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
-                             wheel_idx, wheel_Q, cond, work, k1, k2, k3, k4, ytmp)
+                    if use_etd:
+                        refresh = abs(h - diag[D_H_OPS]) > 1e-12 * h
+                        for i in range(2):
+                            wi = wheel_idx[i]
+                            c_i = creep_slope_row(r_w * y[om0 + wi] - y[iv], y[iv], wheel_Q[i], pp[P_CREEP],
+                                                  pp[P_VMIN], cond, i)
+                            s_i = r_w * r_w * Jinv[wi] * h
+                            d_i = abs(c_i - c_lin[i]) * s_i
+                            if d_i > REFRESH_ABS and d_i > REFRESH_REL * abs(c_lin[i]) * s_i:
+                                refresh = True
+                            k4[i] = c_i
+                        if refresh:
+                            c_lin[0] = k4[0]
+                            c_lin[1] = k4[1]
+                            add_creep(L0, L, n, c_lin, wheel_idx, r_w, Jinv, pv[M_TOTAL], mode == MODE_VEHICLE)
+                            sparse_rows(L, rows, sparse)
+                            etd_operators(L, h, rows, scale, E, E2, Qop, P1, P2, P3)
+                            diag[D_H_OPS] = h
+                            diag[D_C_LIN1] = c_lin[0]
+                            diag[D_C_LIN2] = c_lin[1]
+                            diag[D_REFRESHES] += 1.0
+                        etd_step(ts, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
+                                 wheel_idx, wheel_Q, cond, work, k1, k2, k3, k4, ytmp, L, sparse, ops,
+                                 weights, zs, Ns)
+                    else:
+                        rk4_step(ts, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
+                                 wheel_idx, wheel_Q, cond, work, k1, k2, k3, k4, ytmp)
                     steps += 1
                     bad = check_state(y)
                     if bad < 0:

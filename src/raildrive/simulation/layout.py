@@ -53,8 +53,9 @@ MODE_VEHICLE, MODE_CONSTANT_SPEED, MODE_BENCH = 0, 1, 2
     S_SEED,
     S_N_OUT,  # number of output samples of the whole run
     S_N_FAST,  # number of full-rate samples of the whole run
+    S_EXPONENTIAL,  # 1: averaged runs use the exponential integrator (chain and contact exact/linearised)
     N_PS,
-) = range(11)
+) = range(12)
 
 # diagnostics returned by the kernel
 (
@@ -72,8 +73,12 @@ MODE_VEHICLE, MODE_CONSTANT_SPEED, MODE_BENCH = 0, 1, 2
     D_OUT_BASE,  # output sample held in row 0 of the chunk buffer
     D_FAST_BASE,  # full-rate sample held in row 0 of the fast chunk buffer
     D_FULL,  # 1: the kernel returned early because a chunk buffer is nearly full
+    D_C_LIN1,  # exponential integrator: creep damper of wheel 1 in its linear operator (N·s/m)
+    D_C_LIN2,  # ... of wheel 2
+    D_H_OPS,  # step the exponential operators were computed for (s), 0: none yet
+    D_REFRESHES,  # how often the exponential operators were computed
     N_DIAG,
-) = range(15)
+) = range(19)
 
 N_INTEGRALS = 9
 (E_DC, E_CU, E_EM, E_DAMP, E_SLIP, E_TRAC, E_RES, UI_A, UI_B) = range(N_INTEGRALS)

@@ -132,6 +132,7 @@ def simulate(params: DriveParams, scenario: Scenario, *, progress: Callable[[flo
         "simulated_s": simulated,
         "stopped_at_speed": bool(diag[sl.D_STOPPED]),
         "steps": int(diag[sl.D_STEPS]),
+        "operator_refreshes": int(diag[sl.D_REFRESHES]),
         "created": datetime.now(UTC).isoformat(timespec="seconds"),
         "antislip_first_detection_s": _time_or_none(diag[sl.D_AS_FIRST]),
         "detector_first_detection_s": _time_or_none(diag[sl.D_DET_FIRST]),
