@@ -3,9 +3,13 @@
 Block order per control sample ``t_k = k T_s`` (``T_s`` half the carrier period):
 controller sample (measure -> compute; its output is applied one sample later) -> modulator ->
 inverter (closed-form switching instants) -> motor -> drivetrain <- adhesion <- vehicle.
-Between switching instants the inverter voltage is constant and the plant is integrated with
-classical RK4 steps no longer than ``h_max`` and no longer than ``stab / lambda_contact(v)``,
-the bound that keeps the explicit scheme stable on the stiff creep contact at low speed.
+Between switching instants the inverter voltage is constant and the plant
+(:func:`raildrive.simulation.plant.derivatives`) is integrated with classical RK4 steps no longer
+than ``h_max`` and no longer than ``stab / lambda_contact(v)``, the bound that keeps the explicit
+scheme stable on the stiff creep contact at low speed. Averaged runs of the drive use the
+exponential integrator of :mod:`raildrive.simulation.exponential` instead: equal steps of the
+control sample within ``h_max`` (by default one), with its operators refreshed as the contact's
+creep slopes move.
 """
 
 from __future__ import annotations
