@@ -62,7 +62,9 @@ def _rss_mb() -> float:
 
 def _case(name: str, params: DriveParams, scenario: Scenario, channel: str, repeats: int) -> dict[str, Any]:
     walls = []
+    run = None
     for _ in range(repeats):  # the fastest of a few runs: the one least disturbed by the machine
+        run = None  # one run's result in memory at a time, as in a user's single run
         run = simulate(params, scenario)
         walls.append(float(run.metadata["wall_time_s"]))
     rss = _rss_mb()
@@ -93,7 +95,7 @@ def _case(name: str, params: DriveParams, scenario: Scenario, channel: str, repe
     }
 
 
-def run_bench(duration: float = 30.0, params: DriveParams | None = None, repeats: int = 3,
+def run_bench(duration: float = 30.0, params: DriveParams | None = None, repeats: int = 5,
               output_rate: float | None = None) -> dict[str, Any]:
     """Run the benchmark and return the JSON of DESIGN.md (``{"cases": [...]}``) with extra fields.
 

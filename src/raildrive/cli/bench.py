@@ -11,7 +11,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="benchmark: 30 s acceleration, switching and averaged, against 4x finer steps")
     add_param_options(p)
     p.add_argument("--duration", type=float, default=30.0, metavar="S", help="simulated time per case (s)")
-    p.add_argument("--repeats", type=int, default=3, metavar="N", help="runs per case; the fastest is reported")
+    p.add_argument("--repeats", type=int, default=5, metavar="N", help="runs per case; the fastest is reported")
     p.add_argument("--output-rate", type=float, default=None, metavar="HZ",
                    help="output rate of the recorded channels (default: the scenario's 10 kHz)")
     add_json_option(p)
