@@ -220,24 +220,24 @@ def _residual(L, y, f, sparse, out):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _matvec_t(At, x, off, out):
-    """``out = A x[off:]`` for ``A`` stored transposed."""
+def _matvec_t(ops, k, x, off, out):
+    """``out = A x[off:]`` for ``A = ops[k]`` stored transposed (indexed in place: no view is made)."""
     m = out.shape[0]
     for i in range(m):
         out[i] = 0.0
     for j in range(m):
         xj = x[off + j]
         for i in range(m):
-            out[i] += At[j, i] * xj
+            out[i] += ops[k, j, i] * xj
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _add_cols(Ct, w, out):
-    """``out += C w`` for ``C`` stored transposed (shape ``(p, m)``)."""
-    for c in range(Ct.shape[0]):
+def _add_cols(weights, k, w, out):
+    """``out += C w`` for ``C = weights[k]`` stored transposed (shape ``(p, m)``)."""
+    for c in range(weights.shape[1]):
         wc = w[c]
         for i in range(out.shape[0]):
-            out[i] += Ct[c, i] * wc
+            out[i] += weights[k, c, i] * wc
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -249,12 +249,6 @@ def etd_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k,
     from :func:`sparse_rows`; ``zs`` (3, m) and ``Ns`` (4, p) are work space. (At most 30 arguments: numba
     inlines no function with more.)
     """
-    E = ops[0]
-    E2 = ops[1]
-    Q = weights[0]
-    P1 = weights[1]
-    P2 = weights[2]
-    P3 = weights[3]
     za = zs[0]
     zb = zs[1]
     zc = zs[2]
@@ -281,13 +275,13 @@ def etd_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k,
     _residual(L, y, k1, sparse, Nu)
     psi = y[2] + 1j * y[3]
     n_u = k1[2] + 1j * k1[3] - jw * psi
-    _matvec_t(E2, y, 4, zb)  # exp(hL/2) z, shared by stages a and b
+    _matvec_t(ops, 1, y, 4, zb)  # exp(hL/2) z, shared by stages a and b
     # stage a
     for j in range(N):
         ytmp[j] = y[j] + 0.5 * h * k1[j]
     for i in range(m):
         za[i] = zb[i]
-    _add_cols(Q, Nu, za)
+    _add_cols(weights, 0, Nu, za)
     for i in range(m):
         ytmp[4 + i] = za[i]
     psi_a = e_2 * psi + q_2 * n_u
@@ -302,7 +296,7 @@ def etd_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k,
         ytmp[j] = y[j] + 0.5 * h * k2[j]
     for i in range(m):
         zc[i] = zb[i]
-    _add_cols(Q, Na, zc)
+    _add_cols(weights, 0, Na, zc)
     for i in range(m):
         ytmp[4 + i] = zc[i]
     psi_b = e_2 * psi + q_2 * n_a
@@ -315,10 +309,10 @@ def etd_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k,
     # stage c
     for j in range(N):
         ytmp[j] = y[j] + h * k3[j]
-    _matvec_t(E2, za, 0, zc)
+    _matvec_t(ops, 1, za, 0, zc)
     for c in range(p):
         Nc[c] = 2.0 * Nb[c] - Nu[c]
-    _add_cols(Q, Nc, zc)
+    _add_cols(weights, 0, Nc, zc)
     for i in range(m):
         ytmp[4 + i] = zc[i]
     psi_c = e_2 * psi_a + q_2 * (2.0 * n_b - n_u)
@@ -330,12 +324,12 @@ def etd_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k,
     n_c = k4[2] + 1j * k4[3] - jw * psi_c
     psi_new = e_h * psi + r1 * n_u + r2 * (n_a + n_b) + r3 * n_c
     # final combination (the mechanical rows from the old state, before it is overwritten)
-    _matvec_t(E, y, 4, zb)
-    _add_cols(P1, Nu, zb)
+    _matvec_t(ops, 0, y, 4, zb)
+    _add_cols(weights, 1, Nu, zb)
     for c in range(p):
         Na[c] += Nb[c]
-    _add_cols(P2, Na, zb)
-    _add_cols(P3, Nc, zb)
+    _add_cols(weights, 2, Na, zb)
+    _add_cols(weights, 3, Nc, zb)
     for j in range(N):
         y[j] += h / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
     v_held = y[4 + 2 * n]
