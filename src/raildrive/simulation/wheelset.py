@@ -43,13 +43,20 @@ def _run(ki: KernelInputs, progress: Callable[[float], None] | None, chunk_s: fl
     y = ki.y0.copy()
     cs = ki.cs.copy()
     t_end = ki.ps[sl.S_T_END]
+    args = (ki.n, ki.pm, ki.pv, ki.pp, ki.pc, cs, ki.ps, ki.Jinv, ki.sp_a, ki.sp_b, ki.sp_ba, ki.sp_bb, ki.sp_k,
+            ki.sp_c, ki.wheel_idx, ki.wheel_Q, ki.fr_t, ki.fr_c, ki.fr_n, ki.tq_t, ki.tq_v, chunk, fast_chunk, diag,
+            m_cur, last)
+    # a call that ends before the first sample: numba loads (or compiles) the machine code for these array
+    # types here, so the wall time below is the simulation's own
+    t_load = _time.perf_counter()
+    run_kernel(y, *args, 0.0)
+    load_s = _time.perf_counter() - t_load
+    t0 = _time.perf_counter()
     t_stop = 0.0
     while True:
         if diag[sl.D_FULL] == 0.0:
             t_stop = min(t_stop + chunk_s, t_end)
-        run_kernel(y, ki.n, ki.pm, ki.pv, ki.pp, ki.pc, cs, ki.ps, ki.Jinv, ki.sp_a, ki.sp_b, ki.sp_ba, ki.sp_bb,
-                   ki.sp_k, ki.sp_c, ki.wheel_idx, ki.wheel_Q, ki.fr_t, ki.fr_c, ki.fr_n, ki.tq_t, ki.tq_v, chunk,
-                   fast_chunk, diag, m_cur, last, t_stop)
+        run_kernel(y, *args, t_stop)
         for buf, dest, base, count in ((chunk, out, sl.D_OUT_BASE, sl.D_N_OUT),
                                        (fast_chunk, fast, sl.D_FAST_BASE, sl.D_N_FAST)):
             j0, j1 = int(diag[base]), int(diag[count])
@@ -65,7 +72,7 @@ def _run(ki: KernelInputs, progress: Callable[[float], None] | None, chunk_s: fl
             progress(t_stop)
         if t_stop >= t_end or diag[sl.D_STOPPED] != 0.0:
             break
-    return out, fast, diag, cs
+    return out, fast, diag, cs, _time.perf_counter() - t0, load_s
 
 
 def simulate(params: DriveParams, scenario: Scenario, *, progress: Callable[[float], None] | None = None,
@@ -104,9 +111,7 @@ def simulate(params: DriveParams, scenario: Scenario, *, progress: Callable[[flo
 
         detector_coeffs = detector_coefficients(params)
     ki = assemble(params, scenario, detector_coeffs)
-    t0 = _time.perf_counter()
-    out, fast, diag, _ = _run(ki, progress, chunk_s)
-    wall = _time.perf_counter() - t0
+    out, fast, diag, _, wall, load_s = _run(ki, progress, chunk_s)
     n_out = int(diag[sl.D_N_OUT])
     simulated = min(scenario.duration, float(diag[sl.D_K]) * ki.pc[0])
     names = sl.channel_names(ki.mass_names, ki.spring_names, ki.wheel_names)
@@ -129,6 +134,7 @@ def simulate(params: DriveParams, scenario: Scenario, *, progress: Callable[[flo
         "scenario_toml": scenario.model_dump_json(),
         "solver": scenario.solver.model_dump(mode="json"),
         "wall_time_s": wall,
+        "kernel_load_s": load_s,
         "simulated_s": simulated,
         "stopped_at_speed": bool(diag[sl.D_STOPPED]),
         "steps": int(diag[sl.D_STEPS]),
