@@ -2,8 +2,9 @@
 
 The whole integrator is tested in the time domain elsewhere (free vibration without dispersion in
 test_chain_dynamics.py, fourth-order convergence, standstill and chunked runs in test_numerics.py,
-energy balances in test_energy.py); here: the matrix exponential, the phi-functions, the operators
-the step uses, the chain's linear operator and the analytic creep slope.
+energy balances in test_energy.py); here: the phi-functions, the operators the step uses (SciPy's
+exponential of the augmented matrix), the chain's and the contact's linear operators and the analytic
+creep slope.
 """
 
 from __future__ import annotations
@@ -21,25 +22,14 @@ from raildrive.parameters import load_params
 from raildrive.scenarios import load_scenario
 from raildrive.simulation.assembly import assemble
 from raildrive.simulation.exponential import (
+    REFRESH_REL,
+    Operators,
     add_creep,
     balance_scale,
     chain_operator,
     etd_operators,
-    expm,
-    phi_functions,
 )
-
-
-@pytest.mark.parametrize("size", [3, 15, 27])
-@pytest.mark.parametrize("norm", [0.1, 5.0, 300.0])
-def test_expm_matches_scipy(size, norm):
-    rng = np.random.default_rng(size)
-    A = rng.normal(size=(size, size))
-    A *= norm / np.linalg.norm(A, 1)
-    ref = scipy.linalg.expm(A)
-    # scaling and squaring with the [13/13] Padé approximant: backward stable, so the relative error
-    # grows with the condition of the problem, ~ norm * 1e-16 here
-    assert np.max(np.abs(expm(A) - ref)) <= 1e-13 * max(1.0, norm) * np.max(np.abs(ref))
+from raildrive.simulation.integrators import phi_functions
 
 
 def series(z: complex, k: int) -> complex:
@@ -67,9 +57,9 @@ def test_operators_integrate_linear_in_time_forcing_exactly():
     L, rows = random_system(1)
     m, p = L.shape[0], rows.shape[0]
     h = 1e-3
-    E, E2 = np.zeros((m, m)), np.zeros((m, m))
-    Q, P1, P2, P3 = (np.zeros((p, m)) for _ in range(4))
-    etd_operators(L, h, rows, np.linspace(1.0, 50.0, m), E, E2, Q, P1, P2, P3)
+    ops, weights = np.zeros((2, m, m)), np.zeros((4, p, m))
+    etd_operators(L, h, rows, np.linspace(1.0, 50.0, m), ops, weights)
+    E, E2, (Q, P1, P2, P3) = ops[0].T, ops[1].T, weights  # ops are stored transposed, weights as (p, m)
     rng = np.random.default_rng(2)
     z0, u0, u1 = rng.normal(size=m), rng.normal(size=p), rng.normal(size=p) * 1e3
     B = np.zeros((m, p))
@@ -80,11 +70,10 @@ def test_operators_integrate_linear_in_time_forcing_exactly():
                         rtol=1e-12, atol=1e-14)
         return sol.y[:, -1]
 
-    # the operators are stored transposed
-    z1 = E.T @ z0 + P1.T @ u0 + P2.T @ (2.0 * u0 + u1 * h) + P3.T @ (u0 + u1 * h)
+    z1 = E @ z0 + P1.T @ u0 + P2.T @ (2.0 * u0 + u1 * h) + P3.T @ (u0 + u1 * h)
     ref = exact(h)
     assert np.max(np.abs(z1 - ref)) <= 1e-10 * np.max(np.abs(ref))
-    z_half = E2.T @ z0 + Q.T @ u0  # the half step with constant forcing
+    z_half = E2 @ z0 + Q.T @ u0  # the half step with constant forcing
     u1 = np.zeros(p)
     ref = exact(h / 2)
     assert np.max(np.abs(z_half - ref)) <= 1e-10 * np.max(np.abs(ref))
@@ -100,8 +89,7 @@ def test_chain_operator_matches_the_drivetrain_model(kernel_inputs):
     # the kernel builds L from its spring table; the drivetrain model assembles M, K, C on its own
     params, ki = kernel_inputs
     n = ki.n
-    L0 = np.zeros((2 * n + 1, 2 * n + 1))
-    chain_operator(n, ki.Jinv, ki.sp_a, ki.sp_b, ki.sp_ba, ki.sp_bb, ki.sp_k, ki.sp_c, L0)
+    L0 = chain_operator(n, ki.Jinv, ki.sp_a, ki.sp_b, ki.sp_ba, ki.sp_bb, ki.sp_k, ki.sp_c)
     mats = chain_matrices(params.drivetrain)
     Minv = np.linalg.inv(mats.M)
     np.testing.assert_allclose(L0[n : 2 * n, :n], -Minv @ mats.K, rtol=1e-12, atol=1e-9)
@@ -119,11 +107,10 @@ def test_creep_operator_is_the_jacobian_of_the_contact(kernel_inputs):
     r_w = params.vehicle.wheel_radius
     c = np.array([3e6, 1.2e6])
     L0 = np.zeros((2 * n + 1, 2 * n + 1))
-    L = np.zeros_like(L0)
     from raildrive.models.vehicle import M_TOTAL
 
     assert ki.pv[M_TOTAL] == pytest.approx(m_total, rel=1e-12)
-    add_creep(L0, L, n, c, ki.wheel_idx, r_w, ki.Jinv, m_total, True)
+    L = add_creep(L0, n, c, ki.wheel_idx, r_w, ki.Jinv, m_total, True)
 
     def rhs(z):
         out = np.zeros_like(z)
@@ -139,24 +126,44 @@ def test_creep_operator_is_the_jacobian_of_the_contact(kernel_inputs):
 
 
 def test_balancing_keeps_the_exponential_cheap_and_exact(kernel_inputs):
-    # angles scaled by sqrt(max K/J): the norm of h L drops from ~1e5 to ~1e1, so three squarings
-    # instead of fifteen, and exp(hL) is the same
+    # angles scaled by sqrt(max K/J): the norm of h L drops from ~1e5 to ~1e1 (few squarings), and
+    # exp(hL) is the same
     _, ki = kernel_inputs
     n = ki.n
-    L0 = np.zeros((2 * n + 1, 2 * n + 1))
-    chain_operator(n, ki.Jinv, ki.sp_a, ki.sp_b, ki.sp_ba, ki.sp_bb, ki.sp_k, ki.sp_c, L0)
-    scale = np.ones(2 * n + 1)
-    balance_scale(L0, n, scale)
+    L0 = chain_operator(n, ki.Jinv, ki.sp_a, ki.sp_b, ki.sp_ba, ki.sp_bb, ki.sp_k, ki.sp_c)
+    scale = balance_scale(L0, n)
     h = 0.5 / 725.0
     S = np.diag(scale)
     assert np.linalg.norm(h * S @ L0 @ np.linalg.inv(S), 1) < 1e-2 * np.linalg.norm(h * L0, 1)
     rows = np.array([n, n + 5, n + 6, 2 * n], dtype=np.int64)
     m, p = 2 * n + 1, 4
-    E, E2 = np.zeros((m, m)), np.zeros((m, m))
-    Q, P1, P2, P3 = (np.zeros((p, m)) for _ in range(4))
-    etd_operators(L0, h, rows, scale, E, E2, Q, P1, P2, P3)
+    ops, weights = np.zeros((2, m, m)), np.zeros((4, p, m))
+    etd_operators(L0, h, rows, scale, ops, weights)
     ref = scipy.linalg.expm(h * L0)
-    assert np.max(np.abs(E.T - ref)) <= 1e-11 * np.max(np.abs(ref))
+    assert np.max(np.abs(ops[0].T - ref)) <= 1e-11 * np.max(np.abs(ref))
+
+
+def test_operators_record_what_the_kernel_asked_for(kernel_inputs):
+    # the kernel asks through diag (step and creep slopes); the answer is recorded there, and the sparse
+    # table lists every non-zero of L in the rows of N (the residual skips only zeros)
+    from raildrive.models.vehicle import M_TOTAL
+    from raildrive.simulation import layout as sl
+
+    params, ki = kernel_inputs
+    op = Operators(ki.n, ki.Jinv, ki.sp_a, ki.sp_b, ki.sp_ba, ki.sp_bb, ki.sp_k, ki.sp_c, ki.wheel_idx,
+                   int(ki.pp[sl.P_IROT]), params.vehicle.wheel_radius, float(ki.pv[M_TOTAL]), True)
+    diag = np.zeros(sl.N_DIAG)
+    diag[[sl.D_NEED_OPS, sl.D_H_REQ, sl.D_C_REQ1, sl.D_C_REQ2]] = 1.0, 0.5 / 725.0, 2e6, -3e4
+    op.serve(diag)
+    assert diag[sl.D_NEED_OPS] == 0.0 and diag[sl.D_REFRESHES] == 1.0
+    assert diag[sl.D_H_OPS] == 0.5 / 725.0 and (diag[sl.D_C_LIN1], diag[sl.D_C_LIN2]) == (2e6, -3e4)
+    for c, row in enumerate(op.rows):
+        assert op.sparse[c, 0] == row
+        cols = op.sparse[c, 2 : 2 + op.sparse[c, 1]]
+        np.testing.assert_array_equal(np.flatnonzero(op.L[row]), cols)
+    # the wheel with the negative slope (beyond the adhesion peak) gets an anti-damper in L
+    w1, w2 = ki.n + ki.wheel_idx[0], ki.n + ki.wheel_idx[1]
+    assert op.L[w1, w1] < op.L0[w1, w1] and op.L[w2, w2] > op.L0[w2, w2]
 
 
 @pytest.mark.parametrize("w", [-0.3, -0.01, 0.0, 1e-5, 0.01, 0.05, 0.3, 2.0])
@@ -187,8 +194,6 @@ def test_refresh_band_keeps_the_creep_remainder_stable(lam_h):
     # The refresh rule keeps a wheel's true creep slope b within 0.6 .. 1.4 of the slope a in L whenever
     # the remainder is stiff. On y' = -a y + (a - b) y ETDRK4 is then stable for any a h (it is for
     # 0 < b/a < 2; at b/a = 2 the amplification tends to 1), and it is exact in the limit b = a.
-    from raildrive.simulation.exponential import REFRESH_REL
-
     for ratio in np.linspace(1.0 - REFRESH_REL, 1.0 + REFRESH_REL, 9):
         amp = etdrk4_amplification(-lam_h, (1.0 - ratio) * lam_h)
         assert abs(amp) < 1.0, ratio

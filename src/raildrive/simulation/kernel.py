@@ -7,9 +7,9 @@ Between switching instants the inverter voltage is constant and the plant
 (:func:`raildrive.simulation.plant.derivatives`) is integrated with classical RK4 steps no longer
 than ``h_max`` and no longer than ``stab / lambda_contact(v)``, the bound that keeps the explicit
 scheme stable on the stiff creep contact at low speed. Averaged runs of the drive use the
-exponential integrator of :mod:`raildrive.simulation.exponential` instead: equal steps of the
-control sample within ``h_max`` (by default one), with its operators refreshed as the contact's
-creep slopes move.
+exponential integrator (:func:`raildrive.simulation.integrators.plant_step`) instead: equal steps of
+the control sample within ``h_max`` (by default one), with operators that the caller computes
+(:mod:`raildrive.simulation.exponential`) whenever the kernel asks for them.
 """
 
 from __future__ import annotations
@@ -42,30 +42,23 @@ from ..models.adhesion import creep_force_row, creep_slope_row
 from ..models.inverter import averaged_legs, modulate, switching_instants
 from ..models.motor import currents, torque
 from ..models.vehicle import M_TOTAL
-from .exponential import (
-    REFRESH_ABS,
-    REFRESH_REL,
-    add_creep,
-    balance_scale,
-    chain_operator,
-    etd_operators,
-    etd_step,
-    sparse_rows,
-)
+from .exponential import REFRESH_ABS, REFRESH_REL
+from .integrators import plant_step
 from .layout import (
     D_AS_FIRST,
     D_C_LIN1,
-    D_C_LIN2,
+    D_C_REQ1,
     D_DET_FIRST,
     D_FAST_BASE,
     D_FULL,
     D_H_OPS,
+    D_H_REQ,
     D_I_FAIL,
     D_K,
     D_N_FAST,
     D_N_OUT,
+    D_NEED_OPS,
     D_OUT_BASE,
-    D_REFRESHES,
     D_STATUS,
     D_STEPS,
     D_STOPPED,
@@ -73,7 +66,6 @@ from .layout import (
     D_V_FAIL,
     E_DC,
     MODE_BENCH,
-    MODE_VEHICLE,
     N_FIXED,
     P_BENCH_SINE,
     P_BENCH_U,
@@ -105,34 +97,11 @@ from .layout import (
     UI_A,
     UI_B,
 )
-from .plant import derivatives, supply_voltage
+from .plant import derivatives_at, supply_voltage
 
 SQRT3 = math.sqrt(3.0)
 OMEGA_RUNAWAY = 5000.0  # rad/s: no wheelset-drive mass turns this fast (about 48 000 rpm)
 FLUX_RUNAWAY = 100.0  # Wb
-
-
-@njit(cache=True, nogil=True, inline="always")
-def rk4_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
-             wheel_idx, wheel_Q, cond, work, k1, k2, k3, k4, ytmp):
-    """One classical Runge–Kutta step of length ``h`` in place on ``y``."""
-    N = y.shape[0]
-    derivatives(t, y, k1, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c, wheel_idx, wheel_Q,
-                cond, work)
-    for j in range(N):
-        ytmp[j] = y[j] + 0.5 * h * k1[j]
-    derivatives(t + 0.5 * h, ytmp, k2, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
-                wheel_idx, wheel_Q, cond, work)
-    for j in range(N):
-        ytmp[j] = y[j] + 0.5 * h * k2[j]
-    derivatives(t + 0.5 * h, ytmp, k3, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
-                wheel_idx, wheel_Q, cond, work)
-    for j in range(N):
-        ytmp[j] = y[j] + h * k3[j]
-    derivatives(t + h, ytmp, k4, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
-                wheel_idx, wheel_Q, cond, work)
-    for j in range(N):
-        y[j] += h / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -287,7 +256,8 @@ def check_state(y):
 
 @njit(cache=True, nogil=True)
 def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
-               wheel_idx, wheel_Q, fr_t, fr_c, fr_n, tq_t, tq_v, out, fast, diag, m_cur, last, t_stop):
+               wheel_idx, wheel_Q, fr_t, fr_c, fr_n, tq_t, tq_v, out, fast, diag, m_cur, last,
+               etd_L, etd_sparse, etd_ops, etd_weights, t_stop):
     """Integrate the drive from the sample ``diag[D_K]`` until ``t_stop`` (at most ``ps[S_T_END]``).
 
     ``y``, ``cs``, ``m_cur`` (leg references in force), ``last`` and the counters in ``diag`` carry the
@@ -295,6 +265,9 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
     ``out`` and ``fast`` are row-major chunk buffers: output sample ``j`` goes to row
     ``j - diag[D_OUT_BASE]`` (contiguous writes); when a buffer has no room left for another half
     period the kernel returns early with ``diag[D_FULL] = 1`` and the caller empties it.
+    With the exponential integrator, ``etd_*`` are its operators (:class:`.exponential.Operators`):
+    when they do not fit the coming sample the kernel returns before it with ``diag[D_NEED_OPS] = 1``
+    and the step and creep slopes to compute them for; the caller computes them and calls again.
     """
     k = int(diag[D_K])
     N = y.shape[0]
@@ -308,10 +281,8 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
     averaged = pp[P_MOD_AVG] > 0.0 or pp[P_BENCH_SINE] > 0.0
     dead = pp[P_DEAD]
     work = np.zeros(n)
-    k1 = np.zeros(N)
-    k2 = np.zeros(N)
-    k3 = np.zeros(N)
-    k4 = np.zeros(N)
+    K = np.zeros((4, N))
+    k1 = K[0]  # the slope at a step's start, for the recorder's interpolant
     ytmp = np.zeros(N)
     y_prev = np.zeros(N)
     y_int = np.zeros(N)
@@ -342,35 +313,11 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
     room_out = int(Ts / out_dt) + 3  # rows one half period can fill, with margin
     room_fast = int(Ts / fast_dt) + 3
     diag[D_FULL] = 0.0
-    # exponential integrator of the averaged inverter (see .exponential): operators and their state
+    diag[D_NEED_OPS] = 0.0
+    # exponential integrator of the averaged inverter (.integrators, .exponential)
     use_etd = averaged and mode != MODE_BENCH and ps[S_EXPONENTIAL] > 0.0
-    m_z = 2 * n + 1
-    L0 = np.zeros((m_z, m_z))
-    L = np.zeros((m_z, m_z))
-    ops = np.zeros((2, m_z, m_z))  # exp(hL), exp(hL/2), transposed
-    weights = np.zeros((4, 4, m_z))  # Q, P1, P2, P3, transposed
-    E = ops[0]
-    E2 = ops[1]
-    Qop = weights[0]
-    P1 = weights[1]
-    P2 = weights[2]
-    P3 = weights[3]
-    rows = np.array([n + irot, n + wheel_idx[0], n + wheel_idx[1], 2 * n], dtype=np.int64)
-    sparse = np.zeros((4, m_z + 2), dtype=np.int64)
-    zs = np.zeros((3, m_z))
-    Ns = np.zeros((4, 4))
-    scale = np.ones(m_z)
-    c_lin = np.zeros(2)
+    wz = np.zeros((7, 2 * n + 1))
     r_w = pp[P_RADIUS]
-    if use_etd:
-        chain_operator(n, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c, L0)
-        balance_scale(L0, n, scale)
-        c_lin[0] = diag[D_C_LIN1]
-        c_lin[1] = diag[D_C_LIN2]
-        if diag[D_H_OPS] > 0.0:  # resuming: the same operators as before the pause
-            add_creep(L0, L, n, c_lin, wheel_idx, r_w, Jinv, pv[M_TOTAL], mode == MODE_VEHICLE)
-            sparse_rows(L, rows, sparse)
-            etd_operators(L, diag[D_H_OPS], rows, scale, E, E2, Qop, P1, P2, P3)
     while True:
         t_k = k * Ts
         if t_k >= t_stop - 1e-12:
@@ -384,6 +331,24 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
             break
         for j in range(2):
             interp_condition(t_k, fr_t[j], fr_c[j], fr_n[j], cond[j])
+        if use_etd:
+            # do the operators fit this sample: its step, and each wheel's creep slope now?
+            n_sub = max(1, math.ceil((min(t_k + Ts, t_end) - t_k) / h_max - 1e-9))
+            h_s = (min(t_k + Ts, t_end) - t_k) / n_sub
+            refresh = abs(h_s - diag[D_H_OPS]) > 1e-12 * h_s
+            for i in range(2):
+                wi = wheel_idx[i]
+                c_i = creep_slope_row(r_w * y[om0 + wi] - y[iv], y[iv], wheel_Q[i], pp[P_CREEP], pp[P_VMIN],
+                                      cond, i)
+                s_i = r_w * r_w * Jinv[wi] * h_s
+                d_i = abs(c_i - diag[D_C_LIN1 + i]) * s_i
+                if d_i > REFRESH_ABS and d_i > REFRESH_REL * abs(diag[D_C_LIN1 + i]) * s_i:
+                    refresh = True
+                diag[D_C_REQ1 + i] = c_i
+            if refresh:
+                diag[D_NEED_OPS] = 1.0
+                diag[D_H_REQ] = h_s
+                break
         # ---- control sample at t_k: measure, compute; output applies from t_{k+1}
         i1a, i1b, _, _ = currents(y[0], y[1], y[2], y[3], pm)
         i_abc[0] = i1a
@@ -446,33 +411,9 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
                             interp_condition(ts, fr_t[j], fr_c[j], fr_n[j], cond[j])
                     for j in range(N):
                         y_prev[j] = y[j]
-                    if use_etd:
-                        refresh = abs(h - diag[D_H_OPS]) > 1e-12 * h
-                        for i in range(2):
-                            wi = wheel_idx[i]
-                            c_i = creep_slope_row(r_w * y[om0 + wi] - y[iv], y[iv], wheel_Q[i], pp[P_CREEP],
-                                                  pp[P_VMIN], cond, i)
-                            s_i = r_w * r_w * Jinv[wi] * h
-                            d_i = abs(c_i - c_lin[i]) * s_i
-                            if d_i > REFRESH_ABS and d_i > REFRESH_REL * abs(c_lin[i]) * s_i:
-                                refresh = True
-                            k4[i] = c_i
-                        if refresh:
-                            c_lin[0] = k4[0]
-                            c_lin[1] = k4[1]
-                            add_creep(L0, L, n, c_lin, wheel_idx, r_w, Jinv, pv[M_TOTAL], mode == MODE_VEHICLE)
-                            sparse_rows(L, rows, sparse)
-                            etd_operators(L, h, rows, scale, E, E2, Qop, P1, P2, P3)
-                            diag[D_H_OPS] = h
-                            diag[D_C_LIN1] = c_lin[0]
-                            diag[D_C_LIN2] = c_lin[1]
-                            diag[D_REFRESHES] += 1.0
-                        etd_step(ts, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
-                                 wheel_idx, wheel_Q, cond, work, k1, k2, k3, k4, ytmp, L, sparse, ops,
-                                 weights, zs, Ns)
-                    else:
-                        rk4_step(ts, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
-                                 wheel_idx, wheel_Q, cond, work, k1, k2, k3, k4, ytmp)
+                    plant_step(ts, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
+                               wheel_idx, wheel_Q, cond, work, K, ytmp, use_etd, etd_L, etd_sparse, etd_ops,
+                               etd_weights, wz)
                     steps += 1
                     bad = check_state(y)
                     if bad < 0:
@@ -495,8 +436,8 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
                     need_fast = fast_on and t_fast <= te + 1e-12 and n_fast < n_fast_max
                     if need_out or need_fast:
                         # slope at the step end for the cubic Hermite interpolant (k1 holds the slope at its start)
-                        derivatives(te, y, kend, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
-                                    wheel_idx, wheel_Q, cond, work)
+                        derivatives_at(te, y, kend, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k,
+                                       sp_c, wheel_idx, wheel_Q, cond, work)
                     while t_out <= te + 1e-12 and n_out < n_out_max:
                         hermite((t_out - ts) / h, h, y_prev, k1, y, kend, y_int)
                         record(t_out, y_int, n, n_out - out_base, out, last, pm, pv, pp, pc, cs, t_k, sp_a, sp_b, sp_ba,

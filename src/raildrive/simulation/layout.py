@@ -77,8 +77,12 @@ MODE_VEHICLE, MODE_CONSTANT_SPEED, MODE_BENCH = 0, 1, 2
     D_C_LIN2,  # ... of wheel 2
     D_H_OPS,  # step the exponential operators were computed for (s), 0: none yet
     D_REFRESHES,  # how often the exponential operators were computed
+    D_NEED_OPS,  # 1: the kernel returned to ask for exponential operators (for D_H_REQ, D_C_REQ1, D_C_REQ2)
+    D_H_REQ,  # step of the operators asked for (s)
+    D_C_REQ1,  # creep damper of wheel 1 asked for (N·s/m)
+    D_C_REQ2,  # ... of wheel 2
     N_DIAG,
-) = range(19)
+) = range(23)
 
 N_INTEGRALS = 9
 (E_DC, E_CU, E_EM, E_DAMP, E_SLIP, E_TRAC, E_RES, UI_A, UI_B) = range(N_INTEGRALS)

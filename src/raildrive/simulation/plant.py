@@ -1,7 +1,7 @@
 """The plant's right-hand side: motor, chain, contact, vehicle and the energy integrals (numba).
 
-Shared by the kernel's integrators (:func:`raildrive.simulation.kernel.rk4_step` and the exponential
-integrator of :mod:`raildrive.simulation.exponential`). The state layout is that of
+Evaluated at the stages of :func:`raildrive.simulation.integrators.plant_step` (RK4 or the exponential
+ETDRK4 scheme) and, for the recorder's interpolant, at step ends. The state layout is that of
 :mod:`raildrive.simulation.layout`.
 """
 
@@ -118,3 +118,12 @@ def derivatives(t, y, dy, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, s
         dy[ie + E_RES] = 0.0
     dy[ie + UI_A] = ua
     dy[ie + UI_B] = ub
+
+
+@njit(cache=True, nogil=True)
+def derivatives_at(t, y, dy, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c, wheel_idx, wheel_Q,
+                   cond, work):
+    """:func:`derivatives` as a function of its own (not inlined): for the kernel's occasional evaluations
+    (the recorder's slope at a step's end), so that the plant's code is compiled into the loop once."""
+    derivatives(t, y, dy, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c, wheel_idx, wheel_Q,
+                cond, work)

@@ -11,11 +11,13 @@ import numpy as np
 
 from .. import __version__
 from ..errors import DivergenceError
+from ..models.vehicle import M_TOTAL
 from ..parameters.drive import DriveParams
 from ..parameters.loader import to_toml, with_overrides
 from ..scenarios.model import Scenario
 from . import layout as sl
 from .assembly import KernelInputs, assemble
+from .exponential import Operators
 from .kernel import run_kernel
 from .result import Result
 
@@ -43,9 +45,13 @@ def _run(ki: KernelInputs, progress: Callable[[float], None] | None, chunk_s: fl
     y = ki.y0.copy()
     cs = ki.cs.copy()
     t_end = ki.ps[sl.S_T_END]
+    # the exponential integrator's operators, computed here whenever the kernel asks for them
+    ops = Operators(ki.n, ki.Jinv, ki.sp_a, ki.sp_b, ki.sp_ba, ki.sp_bb, ki.sp_k, ki.sp_c, ki.wheel_idx,
+                    int(ki.pp[sl.P_IROT]), float(ki.pp[sl.P_RADIUS]), float(ki.pv[M_TOTAL]),
+                    int(ki.pp[sl.P_MODE]) == sl.MODE_VEHICLE)
     args = (ki.n, ki.pm, ki.pv, ki.pp, ki.pc, cs, ki.ps, ki.Jinv, ki.sp_a, ki.sp_b, ki.sp_ba, ki.sp_bb, ki.sp_k,
             ki.sp_c, ki.wheel_idx, ki.wheel_Q, ki.fr_t, ki.fr_c, ki.fr_n, ki.tq_t, ki.tq_v, chunk, fast_chunk, diag,
-            m_cur, last)
+            m_cur, last, ops.L, ops.sparse, ops.ops, ops.weights)
     # a call that ends before the first sample: numba loads (or compiles) the machine code for these array
     # types here, so the wall time below is the simulation's own
     t_load = _time.perf_counter()
@@ -53,8 +59,9 @@ def _run(ki: KernelInputs, progress: Callable[[float], None] | None, chunk_s: fl
     load_s = _time.perf_counter() - t_load
     t0 = _time.perf_counter()
     t_stop = 0.0
+    resume = False  # the kernel returned within a chunk (a full buffer, or to ask for operators)
     while True:
-        if diag[sl.D_FULL] == 0.0:
+        if not resume:
             t_stop = min(t_stop + chunk_s, t_end)
         run_kernel(y, *args, t_stop)
         for buf, dest, base, count in ((chunk, out, sl.D_OUT_BASE, sl.D_N_OUT),
@@ -63,7 +70,10 @@ def _run(ki: KernelInputs, progress: Callable[[float], None] | None, chunk_s: fl
             if j1 > j0:
                 dest[j0:j1] = buf[: j1 - j0]
                 diag[base] = j1
-        if diag[sl.D_FULL] != 0.0:
+        resume = diag[sl.D_FULL] != 0.0 or diag[sl.D_NEED_OPS] != 0.0
+        if diag[sl.D_NEED_OPS] != 0.0:
+            ops.serve(diag)
+        if resume:
             continue
         if diag[sl.D_STATUS] != 0.0:
             names = sl.state_names(ki.mass_names)

@@ -1,0 +1,193 @@
+"""One integration step of the plant (numba): classical RK4, or the exponential ETDRK4 scheme.
+
+Both methods evaluate the plant (:func:`raildrive.simulation.plant.derivatives`) at the same four stage
+times ``t, t + h/2, t + h/2, t + h``, so they share one stage loop, and the plant's code is compiled
+once for both (inlining it four times per method made the kernel's first compilation three times
+longer).
+
+**RK4**: ``k_s = f(t + c_s h, y + c_s h k_{s-1})``, ``y+ = y + h/6 (k_1 + 2 k_2 + 2 k_3 + k_4)``.
+
+**ETDRK4** (Cox and Matthews 2002; the averaged inverter's default, docs/theory/simulation.md): the
+mechanical part of the state ``z = y[4 : 4 + 2n + 1]`` obeys ``z' = L z + B N`` with the chain and the
+linearised creep contact in ``L`` (operators from :mod:`raildrive.simulation.exponential`) and the
+remainder ``N`` on four rows; the rotor flux obeys ``psi_2' = j w psi_2 + (...)`` with ``w = p_p omega_R``
+frozen at the step's start. With ``E = e^{hL}``, ``E_2 = e^{hL/2}``::
+
+    a  = E_2 z + (h/2) phi_1(hL/2) B N(z)
+    b  = E_2 z + (h/2) phi_1(hL/2) B N(a)
+    c  = E_2 a + (h/2) phi_1(hL/2) B (2 N(b) - N(z))
+    z+ = E z + h [(phi_1 - 3 phi_2 + 4 phi_3) N(z) + 2 (phi_2 - 2 phi_3) (N(a) + N(b)) + (4 phi_3 - phi_2) N(c)] B
+
+Every other state has no linear part, and for ``L = 0`` these formulas *are* RK4's.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+
+import numpy as np
+from numba import njit
+
+from ..models.motor import PP
+from .layout import MODE_VEHICLE, P_IROT, P_MODE
+from .plant import derivatives
+
+_INV_FACT = np.array([1.0 / math.factorial(k) for k in range(24)])
+
+# rows of the ETDRK4 work array ``wz`` (shape (7, m))
+_ZA, _ZB, _ZC, _NU, _NA, _NB, _NC = range(7)
+
+
+@njit(cache=True, nogil=True)
+def phi_functions(z):
+    """``(exp(z), phi_1(z), phi_2(z), phi_3(z))`` of a complex scalar; Taylor series for ``|z| < 1``.
+
+    ``phi_k(z) = sum_j z^j / (j + k)!``; the closed forms (``phi_1 = (e^z - 1)/z`` ...) lose digits to
+    cancellation at small ``|z|``, the series (21 terms, remainder below 1e-22 at ``|z| = 1``) does not.
+    """
+    if abs(z) >= 1.0:
+        e = cmath.exp(z)
+        p1 = (e - 1.0) / z
+        p2 = (p1 - 1.0) / z
+        p3 = (p2 - 0.5) / z
+        return e, p1, p2, p3
+    # phi_3 by Horner, then phi_2 = 1/2 + z phi_3, phi_1 = 1 + z phi_2, e = 1 + z phi_1
+    p3 = _INV_FACT[23] + 0.0j
+    for j in range(19, -1, -1):
+        p3 = p3 * z + _INV_FACT[j + 3]
+    p2 = 0.5 + z * p3
+    p1 = 1.0 + z * p2
+    e = 1.0 + z * p1
+    return e, p1, p2, p3
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _residual(L, y, f, sparse, wz, row):
+    """``N`` on the rows of ``sparse`` into ``wz[row]``: the full derivative minus the operator's part."""
+    for c in range(sparse.shape[0]):
+        i = sparse[c, 0]
+        s = f[4 + i]
+        for q in range(sparse[c, 1]):
+            j = sparse[c, 2 + q]
+            s -= L[i, j] * y[4 + j]
+        wz[row, c] = s
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _matvec(ops, k, x, off, wz, row):
+    """``wz[row] = A x[off : off + m]`` for ``A = ops[k]`` stored transposed."""
+    m = ops.shape[1]
+    for i in range(m):
+        wz[row, i] = 0.0
+    for j in range(m):
+        xj = x[off + j]
+        for i in range(m):
+            wz[row, i] += ops[k, j, i] * xj
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _add_cols(weights, k, wz, src, scale_src, src2, scale_src2, row):
+    """``wz[row] += C (scale_src wz[src] + scale_src2 wz[src2])`` for ``C = weights[k]`` (transposed, (p, m))."""
+    for c in range(weights.shape[1]):
+        w = scale_src * wz[src, c] + scale_src2 * wz[src2, c]
+        for i in range(weights.shape[2]):
+            wz[row, i] += weights[k, c, i] * w
+
+
+@njit(cache=True, nogil=True, inline="always")
+def plant_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c, wheel_idx, wheel_Q,
+               cond, work, K, ytmp, etd, L, sparse, ops, weights, wz):
+    """One step of length ``h`` in place on ``y``: RK4, or ETDRK4 if ``etd`` (see the module docstring).
+
+    ``K`` (4, N) receives the stage derivatives (``K[0]`` is the slope at the step's start, for the
+    recorder's interpolant); ``ytmp`` is work space. ``L``, ``sparse``, ``ops`` and
+    ``weights`` are the exponential operators (:class:`raildrive.simulation.exponential.Operators`),
+    ``wz`` (7, m) their work space. (At most 30 arguments: numba inlines no function with more.)
+    """
+    N = y.shape[0]
+    m = L.shape[0]
+    iz = 4  # first mechanical state
+    # the rotor flux turns at the electrical rotor speed w: that rotation, frozen at the step's start, is the
+    # machine's linear part, so the slip frequency w_1 - w, a small difference of large speeds, carries no
+    # phase error of the step
+    jw = 1j * pm[PP] * y[4 + n + int(pp[P_IROT])]
+    e_h, f1, f2, f3 = 1.0 + 0j, 1.0 + 0j, 0.5 + 0j, 1.0 / 6.0 + 0j
+    q_2 = 0.5 * h + 0j
+    e_2 = 1.0 + 0j
+    if etd:
+        e_h, f1, f2, f3 = phi_functions(jw * h)
+        e_2, g1, _, _ = phi_functions(0.5 * jw * h)
+        q_2 = 0.5 * h * g1
+    psi0 = y[2] + 1j * y[3]
+    psi_s = psi0
+    psi_a = psi0
+    n_u = 0j
+    n_a = 0j
+    n_b = 0j
+    n_c = 0j
+    for s in range(4):
+        cs_ = 0.0 if s == 0 else (0.5 if s < 3 else 1.0)
+        ys = y  # the stage state: the step's start, then y + c h k_{s-1}
+        if s > 0:
+            ys = ytmp
+            for j in range(N):
+                ytmp[j] = y[j] + cs_ * h * K[s - 1, j]
+        if etd and s == 0:
+            _matvec(ops, 1, y, iz, wz, _ZB)  # exp(hL/2) z, shared by stages a and b
+        elif etd:
+            if s == 1:
+                for i in range(m):
+                    wz[_ZA, i] = wz[_ZB, i]
+                _add_cols(weights, 0, wz, _NU, 1.0, _NU, 0.0, _ZA)
+                for i in range(m):
+                    ytmp[iz + i] = wz[_ZA, i]
+                psi_s = e_2 * psi0 + q_2 * n_u
+                psi_a = psi_s
+            elif s == 2:
+                for i in range(m):
+                    wz[_ZC, i] = wz[_ZB, i]
+                _add_cols(weights, 0, wz, _NA, 1.0, _NA, 0.0, _ZC)
+                for i in range(m):
+                    ytmp[iz + i] = wz[_ZC, i]
+                psi_s = e_2 * psi0 + q_2 * n_a
+            else:
+                _matvec(ops, 1, wz[_ZA], 0, wz, _ZC)
+                _add_cols(weights, 0, wz, _NB, 2.0, _NU, -1.0, _ZC)
+                for i in range(m):
+                    ytmp[iz + i] = wz[_ZC, i]
+                psi_s = e_2 * psi_a + q_2 * (2.0 * n_b - n_u)
+            ytmp[2] = psi_s.real
+            ytmp[3] = psi_s.imag
+        ks = K[s]
+        derivatives(t + cs_ * h, ys, ks, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
+                    wheel_idx, wheel_Q, cond, work)
+        if etd:
+            _residual(L, ys, ks, sparse, wz, _NU + s)
+            n_s = ks[2] + 1j * ks[3] - jw * psi_s
+            if s == 0:
+                n_u = n_s
+            elif s == 1:
+                n_a = n_s
+            elif s == 2:
+                n_b = n_s
+            else:
+                n_c = n_s
+    if etd:
+        # the mechanical rows from the old state, before it is overwritten
+        _matvec(ops, 0, y, iz, wz, _ZB)
+        _add_cols(weights, 1, wz, _NU, 1.0, _NU, 0.0, _ZB)
+        _add_cols(weights, 2, wz, _NA, 1.0, _NB, 1.0, _ZB)
+        _add_cols(weights, 3, wz, _NC, 1.0, _NC, 0.0, _ZB)
+        psi_new = (e_h * psi0 + h * (f1 - 3.0 * f2 + 4.0 * f3) * n_u + 2.0 * h * (f2 - 2.0 * f3) * (n_a + n_b)
+                   + h * (4.0 * f3 - f2) * n_c)
+    for j in range(N):
+        y[j] += h / 6.0 * (K[0, j] + 2.0 * (K[1, j] + K[2, j]) + K[3, j])
+    if etd:
+        v_held = y[4 + 2 * n]
+        for i in range(m):
+            y[iz + i] = wz[_ZB, i]
+        y[2] = psi_new.real
+        y[3] = psi_new.imag
+        if int(pp[P_MODE]) != MODE_VEHICLE:
+            y[4 + 2 * n] = v_held  # the speed is held (exactly, not to the roundoff of the exponentials)
