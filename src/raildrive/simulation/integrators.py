@@ -97,13 +97,15 @@ def _add_cols(weights, k, wz, src, scale_src, src2, scale_src2, row):
 
 @njit(cache=True, nogil=True, inline="always")
 def plant_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c, wheel_idx, wheel_Q,
-               cond, work, K, ytmp, etd, L, sparse, ops, weights, wz):
+               cond, work, K, ytmp, etd, want_end, L, sparse, ops, weights, wz):
     """One step of length ``h`` in place on ``y``: RK4, or ETDRK4 if ``etd`` (see the module docstring).
 
-    ``K`` (4, N) receives the stage derivatives (``K[0]`` is the slope at the step's start, for the
-    recorder's interpolant); ``ytmp`` is work space. ``L``, ``sparse``, ``ops`` and
-    ``weights`` are the exponential operators (:class:`raildrive.simulation.exponential.Operators`),
-    ``wz`` (7, m) their work space. (At most 30 arguments: numba inlines no function with more.)
+    ``K`` (5, N) receives the stage derivatives (``K[0]`` is the slope at the step's start, for the
+    recorder's interpolant) and, if ``want_end``, the slope at the step's end in ``K[4]`` (a fifth pass
+    through the same stage loop, so that the plant is compiled once); ``ytmp`` is work space. ``L``,
+    ``sparse``, ``ops`` and ``weights`` are the exponential operators
+    (:class:`raildrive.simulation.exponential.Operators`), ``wz`` (7, m) their work space. (At most 30
+    arguments: numba inlines no function with more.)
     """
     N = y.shape[0]
     m = L.shape[0]
@@ -126,16 +128,38 @@ def plant_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
     n_a = 0j
     n_b = 0j
     n_c = 0j
-    for s in range(4):
-        cs_ = 0.0 if s == 0 else (0.5 if s < 3 else 1.0)
-        ys = y  # the stage state: the step's start, then y + c h k_{s-1}
-        if s > 0:
+    for s in range(5):
+        if s == 4:  # the step's final combination, then (if wanted) the slope at its end
+            psi_new = psi0
+            if etd:
+                # the mechanical rows from the old state, before it is overwritten
+                _matvec(ops, 0, y, iz, wz, _ZB)
+                _add_cols(weights, 1, wz, _NU, 1.0, _NU, 0.0, _ZB)
+                _add_cols(weights, 2, wz, _NA, 1.0, _NB, 1.0, _ZB)
+                _add_cols(weights, 3, wz, _NC, 1.0, _NC, 0.0, _ZB)
+                psi_new = (e_h * psi0 + h * (f1 - 3.0 * f2 + 4.0 * f3) * n_u
+                           + 2.0 * h * (f2 - 2.0 * f3) * (n_a + n_b) + h * (4.0 * f3 - f2) * n_c)
+            for j in range(N):
+                y[j] += h / 6.0 * (K[0, j] + 2.0 * (K[1, j] + K[2, j]) + K[3, j])
+            if etd:
+                v_held = y[4 + 2 * n]
+                for i in range(m):
+                    y[iz + i] = wz[_ZB, i]
+                y[2] = psi_new.real
+                y[3] = psi_new.imag
+                if int(pp[P_MODE]) != MODE_VEHICLE:
+                    y[4 + 2 * n] = v_held  # the speed is held (exactly, not to the roundoff of the exponentials)
+            if not want_end:
+                break
+        cs_ = 0.0 if s == 0 else (0.5 if s < 3 else 1.0)  # the end (s = 4) at 1, like the last stage
+        ys = y  # the stage state: the step's start, then y + c h k_{s-1}, then the step's end
+        if 0 < s < 4:
             ys = ytmp
             for j in range(N):
                 ytmp[j] = y[j] + cs_ * h * K[s - 1, j]
         if etd and s == 0:
             _matvec(ops, 1, y, iz, wz, _ZB)  # exp(hL/2) z, shared by stages a and b
-        elif etd:
+        elif etd and s < 4:
             if s == 1:
                 for i in range(m):
                     wz[_ZA, i] = wz[_ZB, i]
@@ -162,7 +186,7 @@ def plant_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
         ks = K[s]
         derivatives(t + cs_ * h, ys, ks, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
                     wheel_idx, wheel_Q, cond, work)
-        if etd:
+        if etd and s < 4:
             _residual(L, ys, ks, sparse, wz, _NU + s)
             n_s = ks[2] + 1j * ks[3] - jw * psi_s
             if s == 0:
@@ -173,21 +197,3 @@ def plant_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
                 n_b = n_s
             else:
                 n_c = n_s
-    if etd:
-        # the mechanical rows from the old state, before it is overwritten
-        _matvec(ops, 0, y, iz, wz, _ZB)
-        _add_cols(weights, 1, wz, _NU, 1.0, _NU, 0.0, _ZB)
-        _add_cols(weights, 2, wz, _NA, 1.0, _NB, 1.0, _ZB)
-        _add_cols(weights, 3, wz, _NC, 1.0, _NC, 0.0, _ZB)
-        psi_new = (e_h * psi0 + h * (f1 - 3.0 * f2 + 4.0 * f3) * n_u + 2.0 * h * (f2 - 2.0 * f3) * (n_a + n_b)
-                   + h * (4.0 * f3 - f2) * n_c)
-    for j in range(N):
-        y[j] += h / 6.0 * (K[0, j] + 2.0 * (K[1, j] + K[2, j]) + K[3, j])
-    if etd:
-        v_held = y[4 + 2 * n]
-        for i in range(m):
-            y[iz + i] = wz[_ZB, i]
-        y[2] = psi_new.real
-        y[3] = psi_new.imag
-        if int(pp[P_MODE]) != MODE_VEHICLE:
-            y[4 + 2 * n] = v_held  # the speed is held (exactly, not to the roundoff of the exponentials)

@@ -97,7 +97,7 @@ from .layout import (
     UI_A,
     UI_B,
 )
-from .plant import derivatives_at, supply_voltage
+from .plant import supply_voltage
 
 SQRT3 = math.sqrt(3.0)
 OMEGA_RUNAWAY = 5000.0  # rad/s: no wheelset-drive mass turns this fast (about 48 000 rpm)
@@ -281,12 +281,12 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
     averaged = pp[P_MOD_AVG] > 0.0 or pp[P_BENCH_SINE] > 0.0
     dead = pp[P_DEAD]
     work = np.zeros(n)
-    K = np.zeros((4, N))
+    K = np.zeros((5, N))
     k1 = K[0]  # the slope at a step's start, for the recorder's interpolant
+    kend = K[4]  # ... and at its end
     ytmp = np.zeros(N)
     y_prev = np.zeros(N)
     y_int = np.zeros(N)
-    kend = np.zeros(N)
     cond = np.zeros((2, fr_c.shape[2]))
     m_next = np.zeros(3)
     legs = np.zeros(3)
@@ -411,9 +411,13 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
                             interp_condition(ts, fr_t[j], fr_c[j], fr_n[j], cond[j])
                     for j in range(N):
                         y_prev[j] = y[j]
+                    te = ts + h
+                    need_out = t_out <= te + 1e-12 and n_out < n_out_max
+                    need_fast = fast_on and t_fast <= te + 1e-12 and n_fast < n_fast_max
+                    # with a sample to record the step also returns the slope at its end (cubic Hermite)
                     plant_step(ts, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c,
-                               wheel_idx, wheel_Q, cond, work, K, ytmp, use_etd, etd_L, etd_sparse, etd_ops,
-                               etd_weights, wz)
+                               wheel_idx, wheel_Q, cond, work, K, ytmp, use_etd, need_out or need_fast, etd_L,
+                               etd_sparse, etd_ops, etd_weights, wz)
                     steps += 1
                     bad = check_state(y)
                     if bad < 0:
@@ -431,13 +435,6 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
                         diag[D_STEPS] = steps
                         diag[D_K] = k
                         return
-                    te = ts + h
-                    need_out = t_out <= te + 1e-12 and n_out < n_out_max
-                    need_fast = fast_on and t_fast <= te + 1e-12 and n_fast < n_fast_max
-                    if need_out or need_fast:
-                        # slope at the step end for the cubic Hermite interpolant (k1 holds the slope at its start)
-                        derivatives_at(te, y, kend, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k,
-                                       sp_c, wheel_idx, wheel_Q, cond, work)
                     while t_out <= te + 1e-12 and n_out < n_out_max:
                         hermite((t_out - ts) / h, h, y_prev, k1, y, kend, y_int)
                         record(t_out, y_int, n, n_out - out_base, out, last, pm, pv, pp, pc, cs, t_k, sp_a, sp_b, sp_ba,

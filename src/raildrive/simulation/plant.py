@@ -119,11 +119,3 @@ def derivatives(t, y, dy, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, s
     dy[ie + UI_A] = ua
     dy[ie + UI_B] = ub
 
-
-@njit(cache=True, nogil=True)
-def derivatives_at(t, y, dy, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c, wheel_idx, wheel_Q,
-                   cond, work):
-    """:func:`derivatives` as a function of its own (not inlined): for the kernel's occasional evaluations
-    (the recorder's slope at a step's end), so that the plant's code is compiled into the loop once."""
-    derivatives(t, y, dy, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_k, sp_c, wheel_idx, wheel_Q,
-                cond, work)
