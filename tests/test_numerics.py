@@ -309,3 +309,33 @@ def test_chunked_exponential_run_is_identical_to_one_chunk(params):
     chunked = noisy(params, 1, chunk_s=0.0371, inverter="averaged")
     assert one.metadata["operator_refreshes"] >= 1
     assert_identical(chunked, one)
+
+
+def test_exponential_acceleration_agrees_with_fine_rk4(params):
+    # The averaged 0 -> 86 km/h run (the bench's case) with one exponential step per sample against RK4 at
+    # 25 us (27 steps per sample): the largest deviation over the whole run, relative to the channel's
+    # largest value. Measured: v 4e-6, pinion torque 1.5e-5, creep of W1 3e-5, E_dc 9e-6.
+    base = {"solver.inverter": "averaged", "outputs.rate": 1000.0}
+    etd = simulate(params, load_scenario("acceleration", base))
+    ref = simulate(params, load_scenario("acceleration", {**base, "solver.averaged_integrator": "rk4",
+                                                          "solver.averaged_max_step": 25e-6}))
+    assert etd.metadata["steps"] < ref.metadata["steps"] / 20
+    n = min(etd.time.size, ref.time.size)
+    for name, tol in (("v", 2e-5), ("torque_k_R", 1e-4), ("slip_W1", 2e-4), ("E_dc", 5e-5)):
+        dev = np.max(np.abs(etd[name][:n] - ref[name][:n])) / np.max(np.abs(ref[name][:n]))
+        assert dev <= tol, (name, dev)
+
+
+def test_exponential_adhesion_loss_agrees_with_fine_rk4_in_detection_and_envelope(params):
+    # Self-excited torsion after the loss of adhesion: the oscillation's phase depends on the step with
+    # either integrator, so the comparison is by what the protection and a designer see. Measured: first
+    # detection 6.659 s against 6.683 s (RK4 12.5 us), largest axle torque 0.9 % apart.
+    base = {"solver.inverter": "averaged"}
+    etd = simulate(params, load_scenario("adhesion-loss", base))
+    ref = simulate(params, load_scenario("adhesion-loss", {**base, "solver.averaged_integrator": "rk4",
+                                                           "solver.averaged_max_step": 12.5e-6}))
+    t_etd = etd.metadata["antislip_first_detection_s"]
+    t_ref = ref.metadata["antislip_first_detection_s"]
+    assert t_ref is not None and abs(t_etd - t_ref) <= 0.05
+    peak = float(np.max(np.abs(etd["torque_k_A"])))
+    assert peak == pytest.approx(float(np.max(np.abs(ref["torque_k_A"]))), rel=0.02)

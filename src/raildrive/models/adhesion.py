@@ -63,9 +63,7 @@ def polach_slope(w, v, Q, creep_stiffness, v_min, k_A, k_S, mu_0, A, B):
     """
     if Q <= 0.0:
         return 0.0
-    vv = abs(v)
-    if vv < v_min:
-        vv = v_min
+    vv = max(abs(v), v_min)  # the creepage's regularised speed, as in polach
     aw = abs(w)
     ex = (1.0 - A) * math.exp(-B * aw)
     mu = mu_0 * (ex + A)

@@ -160,27 +160,21 @@ def plant_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
         if etd and s == 0:
             _matvec(ops, 1, y, iz, wz, _ZB)  # exp(hL/2) z, shared by stages a and b
         elif etd and s < 4:
-            if s == 1:
+            # a = E_2 z + Q N(z) (into wz[_ZA], kept for c), b = E_2 z + Q N(a), c = E_2 a + Q (2 N(b) - N(z))
+            dst = _ZA if s == 1 else _ZC
+            if s < 3:
                 for i in range(m):
-                    wz[_ZA, i] = wz[_ZB, i]
-                _add_cols(weights, 0, wz, _NU, 1.0, _NU, 0.0, _ZA)
-                for i in range(m):
-                    ytmp[iz + i] = wz[_ZA, i]
-                psi_s = e_2 * psi0 + q_2 * n_u
-                psi_a = psi_s
-            elif s == 2:
-                for i in range(m):
-                    wz[_ZC, i] = wz[_ZB, i]
-                _add_cols(weights, 0, wz, _NA, 1.0, _NA, 0.0, _ZC)
-                for i in range(m):
-                    ytmp[iz + i] = wz[_ZC, i]
-                psi_s = e_2 * psi0 + q_2 * n_a
+                    wz[dst, i] = wz[_ZB, i]
+                _add_cols(weights, 0, wz, _NU if s == 1 else _NA, 1.0, _NU, 0.0, dst)
+                psi_s = e_2 * psi0 + q_2 * (n_u if s == 1 else n_a)
+                if s == 1:
+                    psi_a = psi_s
             else:
                 _matvec(ops, 1, wz[_ZA], 0, wz, _ZC)
                 _add_cols(weights, 0, wz, _NB, 2.0, _NU, -1.0, _ZC)
-                for i in range(m):
-                    ytmp[iz + i] = wz[_ZC, i]
                 psi_s = e_2 * psi_a + q_2 * (2.0 * n_b - n_u)
+            for i in range(m):
+                ytmp[iz + i] = wz[dst, i]
             ytmp[2] = psi_s.real
             ytmp[3] = psi_s.imag
         ks = K[s]
