@@ -152,6 +152,8 @@ def test_operators_record_what_the_kernel_asked_for(kernel_inputs):
     params, ki = kernel_inputs
     op = Operators(ki.n, ki.Jinv, ki.sp_a, ki.sp_b, ki.sp_ba, ki.sp_bb, ki.sp_k, ki.sp_c, ki.wheel_idx,
                    int(ki.pp[sl.P_IROT]), params.vehicle.wheel_radius, float(ki.pv[M_TOTAL]), True)
+    # the kernel indexes wheel i's entries as D_C_LIN1 + i and D_C_REQ1 + i
+    assert (sl.D_C_LIN2, sl.D_C_REQ2) == (sl.D_C_LIN1 + 1, sl.D_C_REQ1 + 1)
     diag = np.zeros(sl.N_DIAG)
     diag[[sl.D_NEED_OPS, sl.D_H_REQ, sl.D_C_REQ1, sl.D_C_REQ2]] = 1.0, 0.5 / 725.0, 2e6, -3e4
     op.serve(diag)

@@ -73,10 +73,11 @@ MODE_VEHICLE, MODE_CONSTANT_SPEED, MODE_BENCH = 0, 1, 2
     D_OUT_BASE,  # output sample held in row 0 of the chunk buffer
     D_FAST_BASE,  # full-rate sample held in row 0 of the fast chunk buffer
     D_FULL,  # 1: the kernel returned early because a chunk buffer is nearly full
-    D_C_LIN1,  # exponential integrator: creep damper of wheel 1 in its linear operator (N·s/m)
+    D_C_LIN1,  # exponential integrator: creep damper of wheel 1 in its linear operator (N·s/m; the kernel
+    # reads wheel i at D_C_LIN1 + i and writes its request at D_C_REQ1 + i: keep both pairs adjacent)
     D_C_LIN2,  # ... of wheel 2
     D_H_OPS,  # step the exponential operators were computed for (s), 0: none yet
-    D_REFRESHES,  # how often the exponential operators were computed
+    D_REFRESHES,  # how often the exponential operators were computed (reported as operator_refreshes)
     D_NEED_OPS,  # 1: the kernel returned to ask for exponential operators (for D_H_REQ, D_C_REQ1, D_C_REQ2)
     D_H_REQ,  # step of the operators asked for (s)
     D_C_REQ1,  # creep damper of wheel 1 asked for (N·s/m)
