@@ -57,9 +57,9 @@ def test_operators_integrate_linear_in_time_forcing_exactly():
     L, rows = random_system(1)
     m, p = L.shape[0], rows.shape[0]
     h = 1e-3
-    ops, weights = np.zeros((2, m, m)), np.zeros((4, p, m))
+    ops, weights = np.zeros((2, m, m)), np.zeros((5, p, m))
     etd_operators(L, h, rows, np.linspace(1.0, 50.0, m), ops, weights)
-    E, E2, (Q, P1, P2, P3) = ops[0].T, ops[1].T, weights  # ops are stored transposed, weights as (p, m)
+    E, E2, (Q, P1, P2, P3, EQ) = ops[0].T, ops[1].T, weights  # ops are stored transposed, weights as (p, m)
     rng = np.random.default_rng(2)
     z0, u0, u1 = rng.normal(size=m), rng.normal(size=p), rng.normal(size=p) * 1e3
     B = np.zeros((m, p))
@@ -73,6 +73,9 @@ def test_operators_integrate_linear_in_time_forcing_exactly():
     z1 = E @ z0 + P1.T @ u0 + P2.T @ (2.0 * u0 + u1 * h) + P3.T @ (u0 + u1 * h)
     ref = exact(h)
     assert np.max(np.abs(z1 - ref)) <= 1e-10 * np.max(np.abs(ref))
+    # stage c uses E_2 a = E z + (E_2 Q) N(z) for a = E_2 z + Q N(z): one matrix product fewer
+    a = E2 @ z0 + Q.T @ u0
+    np.testing.assert_allclose(E2 @ a, E @ z0 + EQ.T @ u0, rtol=1e-12, atol=1e-12 * np.max(np.abs(E2 @ a)))
     z_half = E2 @ z0 + Q.T @ u0  # the half step with constant forcing
     u1 = np.zeros(p)
     ref = exact(h / 2)
@@ -137,7 +140,7 @@ def test_balancing_keeps_the_exponential_cheap_and_exact(kernel_inputs):
     assert np.linalg.norm(h * S @ L0 @ np.linalg.inv(S), 1) < 1e-2 * np.linalg.norm(h * L0, 1)
     rows = np.array([n, n + 5, n + 6, 2 * n], dtype=np.int64)
     m, p = 2 * n + 1, 4
-    ops, weights = np.zeros((2, m, m)), np.zeros((4, p, m))
+    ops, weights = np.zeros((2, m, m)), np.zeros((5, p, m))
     etd_operators(L0, h, rows, scale, ops, weights)
     ref = scipy.linalg.expm(h * L0)
     assert np.max(np.abs(ops[0].T - ref)) <= 1e-11 * np.max(np.abs(ref))

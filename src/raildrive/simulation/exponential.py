@@ -81,7 +81,8 @@ def etd_operators(L: np.ndarray, h: float, rows: np.ndarray, scale: np.ndarray, 
     """ETDRK4 operators of ``L`` for the step ``h``, written transposed into ``ops`` and ``weights``.
 
     ``ops = (exp(hL), exp(hL/2))``; ``weights = ((h/2) phi_1(hL/2) B, h (phi_1 - 3 phi_2 + 4 phi_3)(hL) B,
-    2h (phi_2 - 2 phi_3)(hL) B, h (4 phi_3 - phi_2)(hL) B)``, with ``B`` the unit columns ``rows``.
+    2h (phi_2 - 2 phi_3)(hL) B, h (4 phi_3 - phi_2)(hL) B, e^{hL/2} (h/2) phi_1(hL/2) B)``, with ``B`` the
+    unit columns ``rows``.
     The ``phi_k(hL) hB`` are blocks of the exponential of
     ``[[hL, hB, 0, 0], [0, 0, I, 0], [0, 0, 0, I], [0, 0, 0, 0]]`` (its top row is
     ``[e^{hL}, phi_1 hB, phi_2 hB, phi_3 hB]``), computed on the balanced state ``S z``. Transposed:
@@ -113,13 +114,14 @@ def etd_operators(L: np.ndarray, h: float, rows: np.ndarray, scale: np.ndarray, 
     weights[1] = (f1 - 3.0 * f2 + 4.0 * f3).T
     weights[2] = (2.0 * f2 - 4.0 * f3).T
     weights[3] = (4.0 * f3 - f2).T
+    weights[4] = (E2 @ weights[0].T).T  # e^{hL/2} (h/2) phi_1(hL/2) B: stage c from e^{hL} z
 
 
 class Operators:
     """The exponential integrator's operators of one run, as the kernel reads them.
 
     ``L`` (m, m), ``sparse`` (p, m + 2: per row of ``N`` its index and the columns of ``L``'s non-zeros),
-    ``ops`` (2, m, m) and ``weights`` (4, p, m). For a run with the RK4 integrator they stay zero.
+    ``ops`` (2, m, m) and ``weights`` (5, p, m). For a run with the RK4 integrator they stay zero.
     """
 
     def __init__(self, n: int, Jinv: np.ndarray, sp_a: np.ndarray, sp_b: np.ndarray, sp_ba: np.ndarray,
@@ -134,7 +136,7 @@ class Operators:
         self.L = np.zeros((m, m))
         self.sparse = np.zeros((p, m + 2), dtype=np.int64)
         self.ops = np.zeros((2, m, m))
-        self.weights = np.zeros((4, p, m))
+        self.weights = np.zeros((5, p, m))
 
     def refresh(self, h: float, c_lin: np.ndarray) -> None:
         """Operators for the step ``h`` (s) and the creep dampers ``c_lin`` (N·s/m, per wheel)."""

@@ -35,8 +35,8 @@ from .plant import derivatives
 
 _INV_FACT = np.array([1.0 / math.factorial(k) for k in range(24)])
 
-# rows of the ETDRK4 work array ``wz`` (shape (7, m))
-_ZA, _ZB, _ZC, _NU, _NA, _NB, _NC = range(7)
+# rows of the ETDRK4 work array ``wz`` (shape (8, m)): stage states, e^{hL/2} z, e^{hL} z, stage remainders
+_ZA, _ZB, _ZC, _NU, _NA, _NB, _NC, _ZE = range(8)
 
 
 @njit(cache=True, nogil=True)
@@ -104,7 +104,7 @@ def plant_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
     recorder's interpolant) and, if ``want_end``, the slope at the step's end in ``K[4]`` (a fifth pass
     through the same stage loop, so that the plant is compiled once); ``ytmp`` is work space. ``L``,
     ``sparse``, ``ops`` and ``weights`` are the exponential operators
-    (:class:`raildrive.simulation.exponential.Operators`), ``wz`` (7, m) their work space. (At most 30
+    (:class:`raildrive.simulation.exponential.Operators`), ``wz`` (8, m) their work space. (At most 30
     arguments: numba inlines no function with more.)
     """
     N = y.shape[0]
@@ -132,8 +132,9 @@ def plant_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
         if s == 4:  # the step's final combination, then (if wanted) the slope at its end
             psi_new = psi0
             if etd:
-                # the mechanical rows from the old state, before it is overwritten
-                _matvec(ops, 0, y, iz, wz, _ZB)
+                # the mechanical rows: e^{hL} z (from stage 0) plus the weighted remainders
+                for i in range(m):
+                    wz[_ZB, i] = wz[_ZE, i]
                 _add_cols(weights, 1, wz, _NU, 1.0, _NU, 0.0, _ZB)
                 _add_cols(weights, 2, wz, _NA, 1.0, _NB, 1.0, _ZB)
                 _add_cols(weights, 3, wz, _NC, 1.0, _NC, 0.0, _ZB)
@@ -159,8 +160,10 @@ def plant_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
                 ytmp[j] = y[j] + cs_ * h * K[s - 1, j]
         if etd and s == 0:
             _matvec(ops, 1, y, iz, wz, _ZB)  # exp(hL/2) z, shared by stages a and b
+            _matvec(ops, 0, y, iz, wz, _ZE)  # exp(hL) z, for stage c and the final combination
         elif etd and s < 4:
-            # a = E_2 z + Q N(z) (into wz[_ZA], kept for c), b = E_2 z + Q N(a), c = E_2 a + Q (2 N(b) - N(z))
+            # a = E_2 z + Q N(z), b = E_2 z + Q N(a), c = E_2 a + Q (2 N(b) - N(z)), where
+            # E_2 a = E z + (E_2 Q) N(z): one matrix product fewer (weights[4] = E_2 Q)
             dst = _ZA if s == 1 else _ZC
             if s < 3:
                 for i in range(m):
@@ -170,7 +173,9 @@ def plant_step(t, h, y, n, legs, pm, pv, pp, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
                 if s == 1:
                     psi_a = psi_s
             else:
-                _matvec(ops, 1, wz[_ZA], 0, wz, _ZC)
+                for i in range(m):
+                    wz[_ZC, i] = wz[_ZE, i]
+                _add_cols(weights, 4, wz, _NU, 1.0, _NU, 0.0, _ZC)
                 _add_cols(weights, 0, wz, _NB, 2.0, _NU, -1.0, _ZC)
                 psi_s = e_2 * psi_a + q_2 * (2.0 * n_b - n_u)
             for i in range(m):

@@ -316,7 +316,7 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
     diag[D_NEED_OPS] = 0.0
     # exponential integrator of the averaged inverter (.integrators, .exponential)
     use_etd = averaged and mode != MODE_BENCH and ps[S_EXPONENTIAL] > 0.0
-    wz = np.zeros((7, 2 * n + 1))
+    wz = np.zeros((8, 2 * n + 1))
     r_w = pp[P_RADIUS]
     while True:
         t_k = k * Ts
