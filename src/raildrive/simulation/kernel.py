@@ -315,7 +315,7 @@ def run_kernel(y, n, pm, pv, pp, pc, cs, ps, Jinv, sp_a, sp_b, sp_ba, sp_bb, sp_
     diag[D_FULL] = 0.0
     diag[D_NEED_OPS] = 0.0
     # exponential integrator of the averaged inverter (.integrators, .exponential)
-    use_etd = averaged and mode != MODE_BENCH and ps[S_EXPONENTIAL] > 0.0
+    use_etd = ps[S_EXPONENTIAL] > 0.0  # decided by assembly.integrator: averaged runs of the drive only
     wz = np.zeros((8, 2 * n + 1))
     r_w = pp[P_RADIUS]
     while True:
