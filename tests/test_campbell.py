@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from raildrive.analysis.campbell import (
+    STUDY_SPEED_MAX,
     ExcitationLine,
     campbell_diagram,
     excitation_lines,
@@ -46,7 +47,8 @@ def default():
 
 @pytest.fixture(scope="module")
 def diagram(default):
-    return campbell_diagram(default)
+    """The study's range, 0-86 km/h (below the power limit: crossings in closed form)."""
+    return campbell_diagram(default, speed_max=STUDY_SPEED_MAX)
 
 
 # -- supply frequency -----------------------------------------------------------------------------
@@ -180,7 +182,7 @@ def test_brentq_crossings_where_the_slip_varies(default):
         f_line = res.line.frequency(supply_frequency(default, res.speed), F_C)
         assert f_line == pytest.approx(res.frequency_hz, rel=1e-10)
     # below the power limit the numerical root agrees with the closed form
-    r86 = campbell_diagram(default, lines=["torque"])
+    r86 = campbell_diagram(default, speed_max=STUDY_SPEED_MAX, lines=["torque"])
     for a in r86.resonances:
         (b,) = [x for x in r.resonances if x.line == a.line and x.mode == a.mode and x.speed <= 86 / 3.6]
         assert b.speed == pytest.approx(a.speed, rel=1e-10)
@@ -192,14 +194,14 @@ def test_near_miss(default):
     f1_end = supply_frequency(default, 86 / 3.6)
     p = with_overrides(default, {"inverter.f_carrier": 1.01 * f5 + 3 * f1_end})
     line = ExcitationLine("f_PWM-3f1", "torque", 1, -3)
-    r = campbell_diagram(p, lines=[line], margin=0.03)
+    r = campbell_diagram(p, speed_max=STUDY_SPEED_MAX, lines=[line], margin=0.03)
     assert r.resonances == ()
     (miss,) = [m for m in r.near_misses if m.mode == 5]
     assert miss.relative_distance == pytest.approx(0.01, rel=1e-9)
     assert miss.speed == pytest.approx(86 / 3.6, rel=1e-12)
     assert miss.closest_frequency_hz == pytest.approx(1.01 * f5, rel=1e-12)
     assert miss.crosses is False and miss.element == modal_analysis(p).dominant_element[4]
-    r_tight = campbell_diagram(p, lines=[line], margin=0.005)
+    r_tight = campbell_diagram(p, speed_max=STUDY_SPEED_MAX, lines=[line], margin=0.005)
     assert not [m for m in r_tight.near_misses if m.mode == 5]
 
 
@@ -220,6 +222,16 @@ def test_bad_arguments(default):
 # -- JSON, CLI, figure ----------------------------------------------------------------------------
 
 
+def test_default_range_is_the_vehicle_maximum_speed(default):
+    d = campbell_diagram(default, lines=["harmonic"]).to_dict()
+    assert default.vehicle.max_speed * 3.6 == pytest.approx(200.0, rel=1e-12)
+    assert d["speeds_kmh"][0] == 0.0 and d["speeds_kmh"][-1] == pytest.approx(200.0, rel=1e-12)
+    assert len(d["speeds_kmh"]) == 401  # 0.5 km/h steps
+    assert np.diff(d["speeds_kmh"]).max() <= 0.5 + 1e-9
+    narrow = campbell_diagram(default, speed_max=100 / 3.6, lines=["harmonic"]).to_dict()
+    assert narrow["speeds_kmh"][-1] == pytest.approx(100.0) and len(narrow["speeds_kmh"]) == 201
+
+
 def test_to_dict_is_the_design_json(diagram):
     d = diagram.to_dict()
     assert d["speeds_kmh"][0] == 0.0 and d["speeds_kmh"][-1] == pytest.approx(86.0)
@@ -238,6 +250,9 @@ def test_cli_campbell_json_writes_nothing(capsys, tmp_path, monkeypatch):
     assert main(["campbell", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)  # stdout is one JSON object and nothing else
     assert d["figure"] is None
+    assert d["speeds_kmh"][-1] == pytest.approx(200.0)  # 0 -> the vehicle's maximum speed by default
+    assert main(["campbell", "--json", "--speed-max", "86"]) == 0
+    assert json.loads(capsys.readouterr().out)["speeds_kmh"][-1] == pytest.approx(86.0)
     assert any(r["mode"] == 5 and r["line"] == "f_PWM-3f1" for r in d["resonances"])
     assert list(tmp_path.iterdir()) == []
 

@@ -198,6 +198,9 @@ def test_quasi_static_peak_at_a_crossing(default):
 # -- stiffness design ---------------------------------------------------------------------------
 
 
+STUDY = (0.0, 86 / 3.6)  # the study's speed range (m/s)
+
+
 def flat_excitation(default, magnitude):
     """Every design line with the same magnitude at every speed (a synthetic excitation model)."""
     lines = tuple(design_lines())
@@ -222,7 +225,7 @@ def test_design_of_k_r_against_one_line(default):
     (line,) = [ln for ln in design_lines() if ln.label == "f_PWM-3f1"]
     lines = [line]
     exc = [HarmonicPoint(v, 0.0, (line,), np.zeros(1), {"M_e": np.array([200.0])}, {"M_e": "N·m"}) for v in (0.0, 30.0)]
-    d = design_stiffness(default, "k_R", lines=lines, excitation=exc, margin=0.03)
+    d = design_stiffness(default, "k_R", lines=lines, excitation=exc, margin=0.03, speed_range=STUDY)
     f_c, v_max = default.inverter.f_carrier, 86 / 3.6
     f_low = f_c - 3 * hand_f1(default, v_max)  # the line's lowest frequency, at 86 km/h
     lo, hi = d.recommended
@@ -247,8 +250,8 @@ def test_a_conflict_says_whether_the_line_crosses(default):
     line = [ExcitationLine("f_PWM-3f1", "torque", 1, -3)]
     f5 = eigenfrequencies(default)[4]
     near = with_overrides(default, {"inverter.f_carrier": 1.01 * f5 + 3 * hand_f1(default, 86 / 3.6)})
-    (miss,) = design_stiffness(near, "k_R", lines=line, margin=0.03).nominal_conflicts
-    (hit,) = design_stiffness(default, "k_R", lines=line, margin=0.03).nominal_conflicts
+    (miss,) = design_stiffness(near, "k_R", lines=line, margin=0.03, speed_range=STUDY).nominal_conflicts
+    (hit,) = design_stiffness(default, "k_R", lines=line, margin=0.03, speed_range=STUDY).nominal_conflicts
     assert (miss.mode, miss.crosses, hit.mode, hit.crosses) == (5, False, 5, True)
     # the design's line grid has 400 speeds: the closest approach of the miss is its end, 1 % away
     assert miss.relative_distance == pytest.approx(0.01, rel=1e-3)
@@ -256,7 +259,7 @@ def test_a_conflict_says_whether_the_line_crosses(default):
 
 
 def test_a_line_below_the_threshold_does_not_count(default):
-    d_weak = design_stiffness(default, "k_R", excitation=flat_excitation(default, 10.0))
+    d_weak = design_stiffness(default, "k_R", excitation=flat_excitation(default, 10.0), speed_range=STUDY)
     assert not d_weak.nominal_conflicts and d_weak.recommended[0] <= 1.0 <= d_weak.recommended[1]
     assert d_weak.suggested == 1.0
 
@@ -264,6 +267,7 @@ def test_a_line_below_the_threshold_does_not_count(default):
 def test_every_line_everywhere_leaves_no_stiffness_of_the_axle(default):
     """Mode 5 does not depend on k_A, and f_PWM - 3f1 sweeps through it: nothing to recommend."""
     d = design_stiffness(default, "k_A", excitation=None, n_ratios=41)
+    assert d.speed_range == (0.0, default.vehicle.max_speed)  # the whole speed range by default
     assert d.recommended is None and d.suggested is None and d.intervals == []
     assert "none" in d.to_text()
 

@@ -31,7 +31,15 @@ from ..parameters.drive import DriveParams
 from .modal import modal_analysis
 
 KINDS = ("torque", "current", "harmonic")
-DEFAULT_SPEED_MAX = 86.0 / 3.6
+#: the study's speed range (its acceleration ends at 86 km/h); the default range is the vehicle's ``max_speed``
+STUDY_SPEED_MAX = 86.0 / 3.6
+#: largest step of the default speed grid (m/s): 0.5 km/h
+SPEED_STEP = 0.5 / 3.6
+
+
+def default_speed_points(speed_max: float) -> int:
+    """Points of the default speed grid from 0 to ``speed_max`` (m/s): a step of at most 0.5 km/h."""
+    return int(math.ceil(speed_max / SPEED_STEP - 1e-9)) + 1
 
 
 def _as_float_or_array(x: np.ndarray) -> Any:
@@ -486,8 +494,8 @@ def _select_lines(lines: Iterable[str] | Iterable[ExcitationLine] | None) -> lis
 
 def campbell_diagram(
     params: DriveParams,
-    speed_max: float = DEFAULT_SPEED_MAX,
-    n_speeds: int = 173,
+    speed_max: float | None = None,
+    n_speeds: int | None = None,
     lines: Iterable[str] | Iterable[ExcitationLine] | None = None,
     margin: float = 0.03,
     torque: float | None = None,
@@ -498,11 +506,12 @@ def campbell_diagram(
     ----------
     params : DriveParams
         The parameter set (chain, motor, control, inverter carrier).
-    speed_max : float
-        Highest vehicle speed (m/s); default 86 km/h as in the study.
-    n_speeds : int
+    speed_max : float, optional
+        Highest vehicle speed (m/s); default the vehicle's maximum speed ``vehicle.max_speed``.
+    n_speeds : int, optional
         Points of the speed grid from 0 to ``speed_max`` for the line arrays (the crossings are
-        solved exactly, not on the grid).
+        solved exactly, not on the grid); default a step of at most 0.5 km/h (173 points to 86 km/h,
+        401 to 200 km/h).
     lines : iterable of str or of ExcitationLine, optional
         Line kinds (``"torque"``, ``"current"``, ``"harmonic"``) for the default orders of
         :func:`excitation_lines`, or explicit lines; default: all three kinds.
@@ -515,6 +524,10 @@ def campbell_diagram(
     -------
     CampbellResult
     """
+    if speed_max is None:
+        speed_max = params.vehicle.max_speed
+    if n_speeds is None:
+        n_speeds = default_speed_points(speed_max)
     if not (math.isfinite(speed_max) and speed_max > 0.0):
         raise InputError(f"speed_max must be > 0, got {speed_max!r} m/s", key="speed_max")
     if int(n_speeds) < 2:

@@ -37,8 +37,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         dest="speed_max",
         type=finite_float,
         metavar="KMH",
-        default=86.0,
-        help="highest vehicle speed (km/h, default 86 as in the study)",
+        default=None,
+        help="highest vehicle speed (km/h; default the vehicle's maximum speed, vehicle.max_speed)",
     )
     p.add_argument(
         "--lines",
@@ -85,8 +85,11 @@ def _run(args: argparse.Namespace) -> int:
         raise InputError(f"--f-min ({args.f_min:g}) must be below --f-max ({args.f_max:g})", key="--f-max")
     from ..analysis.campbell import campbell_diagram
 
+    if args.speed_max is not None and not args.speed_max > 0.0:
+        raise InputError(f"--speed-max must be > 0 km/h, got {args.speed_max:g}", key="--speed-max")
+    speed_max = None if args.speed_max is None else kmh_to_ms(args.speed_max)
     result = campbell_diagram(
-        params, speed_max=kmh_to_ms(args.speed_max), lines=kinds, margin=args.margin, torque=args.torque
+        params, speed_max=speed_max, lines=kinds, margin=args.margin, torque=args.torque
     )
     written = None
     if args.out:

@@ -58,9 +58,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--speed-max",
         dest="speed_max",
         type=finite_float,
-        default=86.0,
+        default=None,
         metavar="KMH",
-        help="top of the operating speed range (km/h, default 86)",
+        help="top of the operating speed range (km/h; default the vehicle's maximum speed, vehicle.max_speed)",
     )
     q.add_argument(
         "--min-excitation",
@@ -111,6 +111,8 @@ def _stiffness(args: argparse.Namespace) -> int:
             f"unknown spring '{args.element}' (springs: {', '.join(params.drivetrain.springs)})",
             key="--element",
         )
+    if args.speed_max is None:
+        args.speed_max = params.vehicle.max_speed * 3.6
     if not args.speed_max > 0.0:
         raise InputError(f"--speed-max must be > 0 km/h, got {args.speed_max:g}", key="--speed-max")
     if args.min_excitation is not None and args.min_excitation < 0.0:

@@ -237,7 +237,7 @@ def design_stiffness(
     element: str,
     *,
     margin: float = 0.03,
-    speed_range: tuple[float, float] = (0.0, 86.0 / 3.6),
+    speed_range: tuple[float, float] | None = None,
     lines: Sequence[ExcitationLine] | None = None,
     excitation: Sequence[HarmonicPoint] | None = None,
     min_excitation: float | None = None,
@@ -256,8 +256,8 @@ def design_stiffness(
         Name of a spring of ``params.drivetrain.springs``.
     margin : float
         Least relative distance of a line from an eigenfrequency (-), in (0, 0.5).
-    speed_range : (float, float)
-        Operating speeds (m/s).
+    speed_range : (float, float), optional
+        Operating speeds (m/s); default 0 to the vehicle's maximum speed ``vehicle.max_speed``.
     lines : sequence of ExcitationLine, optional
         Default :func:`design_lines`.
     excitation : sequence of HarmonicPoint, optional
@@ -281,6 +281,8 @@ def design_stiffness(
         raise InputError(f"unknown spring '{element}' (springs: {', '.join(springs)})", key="--element")
     if not 0.0 < margin < 0.5:
         raise InputError(f"margin must lie in (0, 0.5), got {margin!r}", key="--margin")
+    if speed_range is None:
+        speed_range = (0.0, params.vehicle.max_speed)
     v0, v1 = (float(x) for x in speed_range)
     if not (0.0 <= v0 < v1 and math.isfinite(v1)):
         raise InputError(f"speed range must satisfy 0 <= low < high, got {speed_range!r} m/s", key="--speed-max")

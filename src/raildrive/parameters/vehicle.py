@@ -21,6 +21,13 @@ class Vehicle(ParamModel):
     resistance_C: float = quantity(
         unit="N·s²/m²", description="quadratic term of the running resistance per wheelset", ge=0
     )
+    max_speed: float = quantity(
+        200.0 / 3.6,
+        unit="m/s",
+        description="maximum (design) speed of the vehicle; the Campbell diagram and the stiffness design cover "
+        "0 to this speed by default",
+        gt=0,
+    )
     trailing_mass: float = quantity(0.0, unit="kg", description="trailing load per driven wheelset", ge=0)
     trailing_resistance_A: float = quantity(
         0.0, unit="N", description="constant running resistance of the trailing load per wheelset", ge=0
