@@ -39,7 +39,7 @@ SPEED_STEP = 0.5 / 3.6
 
 def default_speed_points(speed_max: float) -> int:
     """Points of the default speed grid from 0 to ``speed_max`` (m/s): a step of at most 0.5 km/h."""
-    return int(math.ceil(speed_max / SPEED_STEP - 1e-9)) + 1
+    return math.ceil(speed_max / SPEED_STEP - 1e-9) + 1
 
 
 def _as_float_or_array(x: np.ndarray) -> Any:
