@@ -69,6 +69,7 @@ def test_eigenfrequencies_of_two_masses(default):
             "drivetrain.wheels": ["A", "B"],
             "drivetrain.pinion_shaft": "k",
             "drivetrain.axle": "k",
+            "drivetrain.gear_mesh": None,  # a chain of its own: no gear teeth
             "contact.wheels": {w: {"wheel_load": 1e5, "condition": "dry"} for w in ("A", "B")},
         },
     )
@@ -126,7 +127,7 @@ def test_analyse_resonance_names_the_line_at_the_peak(default):
     channels = {"torque_k_R": x, "v": np.full(t.size, 23.0), "f_1": np.full(t.size, f1)}
     r = Result(t, channels, metadata={"parameters_toml": to_toml(default)})
     res = analyse_resonance(default, r)
-    assert res.line.label == "f_PWM-3f1" and res.line.kind == "torque"
+    assert res.line.label == "f_PWM-3f1" and res.line.kind == "pwm-torque"
     assert res.line_frequency_hz == pytest.approx(f_line, rel=1e-12)
     assert res.window.f_peak == pytest.approx(f_line, abs=0.05)
     # f_PWM - 3f1 lies half-way between the current sidebands f_PWM - 2f1 and f_PWM - 4f1: both are f1 away
@@ -183,7 +184,7 @@ def test_modal_gain_against_the_exact_forced_response(default):
 
 
 def test_quasi_static_peak_at_a_crossing(default):
-    (line,) = [ln for ln in excitation_lines(kinds=("torque",)) if ln.label == "f_PWM-3f1"]
+    (line,) = [ln for ln in excitation_lines(kinds=("pwm-torque",)) if ln.label == "f_PWM-3f1"]
     q = quasi_static_peak(default, "k_R", 5, line, [0.0, 30.0], [200.0, 200.0], (0.0, 86 / 3.6))
     gain, f5, zeta = modal_gain(default, "k_R", 5)
     # |w_j² - w² + 2i zeta w_j w| is least at w = w_j sqrt(1 - 2 zeta²), where it is
@@ -247,7 +248,7 @@ def test_design_of_k_r_against_one_line(default):
 def test_a_conflict_says_whether_the_line_crosses(default):
     """The same record as a Campbell near miss: the same carrier as test_campbell's near miss (f_PWM - 3f1 ends
     1 % above f5 at 86 km/h) is a conflict that does not cross; the default carrier's crosses."""
-    line = [ExcitationLine("f_PWM-3f1", "torque", 1, -3)]
+    line = [ExcitationLine("f_PWM-3f1", "pwm-torque", 1, -3)]
     f5 = eigenfrequencies(default)[4]
     near = with_overrides(default, {"inverter.f_carrier": 1.01 * f5 + 3 * hand_f1(default, 86 / 3.6)})
     (miss,) = design_stiffness(near, "k_R", lines=line, margin=0.03, speed_range=STUDY).nominal_conflicts
@@ -328,7 +329,9 @@ def test_cli_bad_input_exits_2(argv, text):
 
 def test_cli_confirms_the_suggestion_with_simulations(tmp_path):
     """Excitation from constant-speed runs, then accelerations at nominal and suggested k_R (2 workers)."""
-    code, out, _ = run_cli(["design", "stiffness", "--element", "k_R", "--out", str(tmp_path / "d"), "--json"])
+    # the study's range (0-86 km/h): its conclusion, "below 85 %"
+    argv = ["design", "stiffness", "--element", "k_R", "--speed-max", "86", "--out", str(tmp_path / "d"), "--json"]
+    code, out, _ = run_cli(argv)
     assert code == 0
     d = json.loads(out)
     _, hi = d["recommended"]["ratio"]

@@ -39,6 +39,7 @@ def chain(default, masses, springs, *, rotor, wheels, gear_ratio=4.3):
             "drivetrain.pinion_shaft": first,
             "drivetrain.axle": first,
             "drivetrain.gear_ratio": gear_ratio,
+            "drivetrain.gear_mesh": None,  # a chain of its own: no gear teeth
             "contact.wheels": {w: {"wheel_load": w0.wheel_load, "condition": "dry"} for w in wheels},
         },
     )

@@ -1,27 +1,38 @@
-"""Campbell diagram: inverter excitation lines over speed against the chain's eigenfrequencies.
+"""Campbell diagram: excitation lines over speed against the chain's eigenfrequencies.
 
-The excitation frequencies are linear in the supply (fundamental) frequency ``f1``, and ``f1`` is
-affine in the vehicle speed as long as the slip frequency is constant (constant torque, rated
-flux). Crossings are therefore solved in closed form there, and with ``brentq`` where the slip
-varies with speed (power limit, field weakening). The eigenfrequencies are those of the
-free–free chain (:func:`raildrive.analysis.modal.modal_analysis`); they do not depend on speed.
-The linearised contact only adds damping at the wheels, so the undamped eigenfrequencies of the
-diagram would not change with it.
+Two sorts of lines, one diagram:
 
-Line families (kind)
-    ``"current"``: the study's Eq. (18)/(19), sidebands of the phase voltage/current,
+- the inverter's lines ``|m f_PWM + n f1|`` (:class:`ExcitationLine`). They are linear in the supply
+  (fundamental) frequency ``f1``, and ``f1`` is affine in the vehicle speed as long as the slip frequency
+  is constant (constant torque, rated flux). Crossings are therefore solved in closed form there, and with
+  ``brentq`` where the slip varies with speed (power limit, field weakening);
+- *line families*: plain functions ``family(params, v) -> list[LineCurve]`` of the speed grid ``v`` (m/s)
+  (:data:`LineFamily`), each curve with a label, a kind and its frequency on the grid (NaN where the line
+  does not exist). Their crossings are found as sign changes on the grid and refined with ``brentq`` on the
+  family evaluated at single speeds; a sign change across which the line jumps (its value at the refined
+  root is not the eigenfrequency) is a step of the line, not a crossing. :func:`mesh_lines` (the gear
+  mesh) is one; :data:`FAMILIES` lists those the diagram draws by default.
+
+The eigenfrequencies are those of the free–free chain (:func:`raildrive.analysis.modal.modal_analysis`);
+they do not depend on speed. The linearised contact only adds damping at the wheels, so the undamped
+eigenfrequencies of the diagram would not change with it.
+
+Kinds (JSON ``lines[].kind``)
+    ``"pwm-current"``: the study's Eq. (18)/(19), sidebands of the phase voltage/current,
     ``k f_PWM ± 2l f1`` (k odd), ``m f_PWM ± (2n+1) f1`` (m even).
-    ``"torque"``: the lines of the electromagnetic torque of a three-phase machine
+    ``"pwm-torque"``: the lines of the electromagnetic torque of a three-phase machine
     (docs/theory/campbell.md), ``m f_PWM ± 3(2j+1) f1`` (m odd), ``m f_PWM ± 6j f1`` (m even, j = 0 included).
     ``"harmonic"``: multiples ``n f1`` (e.g. 3f1, 6f1 as in the study's Figure 11).
+    ``"mesh"``: the tooth-mesh frequency and its harmonics ``k z1 f_pinion`` (:func:`mesh_lines`).
+    ``"dc-link"``, ``"sensor"``: kinds of further families (DC-link ripple, sensor errors).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy.optimize import brentq
@@ -30,7 +41,10 @@ from ..errors import InputError
 from ..parameters.drive import DriveParams
 from .modal import modal_analysis
 
-KINDS = ("torque", "current", "harmonic")
+#: kinds of the inverter's closed-form lines (:func:`excitation_lines`)
+PWM_KINDS = ("pwm-torque", "pwm-current", "harmonic")
+#: every kind a line may have (JSON ``lines[].kind``)
+KINDS = ("pwm-torque", "pwm-current", "harmonic", "mesh", "dc-link", "sensor")
 #: the study's speed range (its acceleration ends at 86 km/h); the default range is the vehicle's ``max_speed``
 STUDY_SPEED_MAX = 86.0 / 3.6
 #: largest step of the default speed grid (m/s): 0.5 km/h
@@ -130,7 +144,7 @@ class ExcitationLine:
     ----------
     label : str
         e.g. ``"f_PWM+3f1"``, ``"2f_PWM-6f1"``, ``"2f_PWM"``, ``"3f1"``.
-    kind : {"torque", "current", "harmonic"}
+    kind : {"pwm-torque", "pwm-current", "harmonic"}
     carrier_multiple : int
         m (0 for a harmonic of f1).
     f1_multiple : int
@@ -145,6 +159,118 @@ class ExcitationLine:
     def frequency(self, f1: Any, f_carrier: float) -> Any:
         """Line frequency (Hz) at supply frequency ``f1`` (Hz); negative values fold to positive."""
         return np.abs(self.carrier_multiple * f_carrier + self.f1_multiple * np.asarray(f1, dtype=float))
+
+    def frequency_at(self, params: DriveParams, v: Any, torque: float | None = None) -> np.ndarray:
+        """Line frequency (Hz) at vehicle speeds ``v`` (m/s), with f1 from :func:`supply_frequency`."""
+        f1 = supply_frequency(params, np.atleast_1d(np.asarray(v, dtype=float)), torque)
+        return np.asarray(self.frequency(f1, params.inverter.f_carrier), dtype=float)
+
+
+class LineCurve(NamedTuple):
+    """One line of a line family on a speed grid.
+
+    Attributes
+    ----------
+    label : str
+        e.g. ``"f_z"``, ``"2f_z"``, ``"6f1 (9P)"``; unique within its family.
+    kind : str
+        One of :data:`KINDS` (JSON ``lines[].kind``).
+    frequency_hz : ndarray
+        Line frequency (Hz) on the family's speed grid, same shape; NaN where the line does not exist.
+    """
+
+    label: str
+    kind: str
+    frequency_hz: np.ndarray
+
+
+#: A line family: ``family(params, v) -> list[LineCurve]`` for the speed grid ``v`` (m/s, 1-D). It must
+#: return the same labels in the same order for every grid (the diagram evaluates it at single speeds
+#: to refine the crossings).
+LineFamily = Callable[[DriveParams, np.ndarray], "list[LineCurve]"]
+
+
+@dataclass(frozen=True)
+class FamilyLine:
+    """A line of a :data:`LineFamily` in a diagram: its label and kind, and the family to evaluate it.
+
+    Attributes
+    ----------
+    label, kind : str
+        As the family names them.
+    family : LineFamily
+        The function that produced the line (not compared).
+    index : int
+        Position of the line in the family's list.
+    """
+
+    label: str
+    kind: str
+    family: LineFamily = field(compare=False, repr=False)
+    index: int = 0
+
+    def frequency_at(self, params: DriveParams, v: Any, torque: float | None = None) -> np.ndarray:
+        """Line frequency (Hz) at vehicle speeds ``v`` (m/s); ``torque`` is not used (families take none)."""
+        curves = self.family(params, np.atleast_1d(np.asarray(v, dtype=float)))
+        curve = curves[self.index] if self.index < len(curves) else None
+        if curve is None or curve.label != self.label:
+            curve = next((c for c in curves if c.label == self.label), None)
+        if curve is None:
+            raise InputError(f"line family {self.family!r} no longer returns the line '{self.label}'", key="lines")
+        return np.asarray(curve.frequency_hz, dtype=float)
+
+
+def pinion_frequency(params: DriveParams, v: Any) -> Any:
+    """Rotation frequency of the pinion (= rotor) ``f_p = omega_R / 2 pi = i v / (2 pi r)`` (Hz), no wheel slip."""
+    return _as_float_or_array(np.asarray(rotor_speed(params, v), dtype=float) / (2.0 * math.pi))
+
+
+def mesh_lines(params: DriveParams, v: np.ndarray, orders: Sequence[int] = (1, 2, 3)) -> list[LineCurve]:
+    """The gear-mesh family: ``k f_z = k z1 f_p`` (k = 1, 2, 3), kind ``"mesh"``.
+
+    Parameters
+    ----------
+    params : DriveParams
+        ``drivetrain.gear_mesh.teeth_pinion`` (z1), the gear ratio and the wheel radius.
+    v : ndarray
+        Vehicle speeds (m/s).
+    orders : sequence of int
+        Mesh harmonics k (>= 1).
+
+    Returns
+    -------
+    list of LineCurve
+        Labels ``f_z``, ``2f_z``, ``3f_z``. ``f_z = z1 f_p = z2 f_wheel`` is exact kinematics (no slip
+        term), so these lines are straight lines through the origin. Empty if the set gives no teeth
+        (``drivetrain.gear_mesh`` absent).
+    """
+    if params.drivetrain.gear_mesh is None:
+        return []
+    z1 = params.drivetrain.gear_mesh.teeth_pinion
+    f_p = np.abs(np.asarray(pinion_frequency(params, np.asarray(v, dtype=float)), dtype=float))
+    return [LineCurve("f_z" if k == 1 else f"{k}f_z", "mesh", k * z1 * f_p) for k in orders]
+
+
+#: The families the diagram draws by default (their kinds are selected with ``lines``). Further families
+#: (pulse patterns, DC link, sensors) are added here by name.
+FAMILIES: dict[str, LineFamily] = {"mesh": mesh_lines}
+
+
+def family_lines(params: DriveParams, family: LineFamily, v: np.ndarray) -> tuple[list[FamilyLine], np.ndarray]:
+    """Evaluate a family on ``v``: its lines and their frequencies (shape (n_lines, len(v)))."""
+    curves = family(params, v)
+    lines, freqs = [], []
+    for k, c in enumerate(curves):
+        if c.kind not in KINDS:
+            raise InputError(f"line '{c.label}' has an unknown kind '{c.kind}' (known: {', '.join(KINDS)})",
+                             key="lines")
+        f = np.asarray(c.frequency_hz, dtype=float)
+        if f.shape != np.shape(v):
+            raise InputError(f"line '{c.label}': frequency_hz has shape {f.shape}, the speed grid {np.shape(v)}",
+                             key="lines")
+        lines.append(FamilyLine(c.label, c.kind, family, k))
+        freqs.append(f)
+    return lines, (np.array(freqs) if freqs else np.zeros((0, len(v))))
 
 
 def line_label(carrier_multiple: int, f1_multiple: int) -> str:
@@ -161,7 +287,7 @@ def line_label(carrier_multiple: int, f1_multiple: int) -> str:
 
 
 def excitation_lines(
-    kinds: Iterable[str] = KINDS,
+    kinds: Iterable[str] = PWM_KINDS,
     carrier_multiples: Sequence[int] = (1, 2, 3),
     torque_sidebands: int = 2,
     current_sidebands: int = 2,
@@ -171,7 +297,7 @@ def excitation_lines(
 
     Parameters
     ----------
-    kinds : iterable of {"torque", "current", "harmonic"}
+    kinds : iterable of {"pwm-torque", "pwm-current", "harmonic"}
         Families to include.
     carrier_multiples : sequence of int
         Carrier multiples m (>= 1) for the torque and current lines.
@@ -191,8 +317,8 @@ def excitation_lines(
     """
     kinds = list(kinds)
     for k in kinds:
-        if k not in KINDS:
-            raise InputError(f"unknown line kind '{k}' (known: {', '.join(KINDS)})", key="lines")
+        if k not in PWM_KINDS:
+            raise InputError(f"unknown line kind '{k}' (known: {', '.join(PWM_KINDS)})", key="lines")
     if any(int(m) < 1 for m in carrier_multiples) or any(int(n) < 1 for n in harmonics):
         raise InputError("carrier multiples and harmonic orders must be >= 1", key="lines")
     out: list[ExcitationLine] = []
@@ -208,7 +334,7 @@ def excitation_lines(
             continue
         for m in carrier_multiples:
             m = int(m)
-            if kind == "torque":
+            if kind == "pwm-torque":
                 orders = (
                     [3 * (2 * j + 1) for j in range(torque_sidebands)]
                     if m % 2
@@ -240,7 +366,7 @@ class Resonance:
         Vehicle speed of the crossing (m/s).
     f1_hz : float
         Supply frequency there (Hz).
-    line : ExcitationLine
+    line : ExcitationLine or FamilyLine
     element : str
         Dominant element of the mode (largest strain-energy share).
     """
@@ -250,7 +376,7 @@ class Resonance:
     frequency_hz: float
     speed: float
     f1_hz: float
-    line: ExcitationLine
+    line: ExcitationLine | FamilyLine
     element: str | None
 
 
@@ -268,7 +394,7 @@ class LineApproach:
         Mode number (rigid rotation = 1).
     frequency_hz : float
         The eigenfrequency (Hz).
-    line : ExcitationLine
+    line : ExcitationLine or FamilyLine
     closest_frequency_hz : float
         Line frequency at its closest approach (Hz); equal to ``frequency_hz`` where it crosses.
     speed : float
@@ -283,7 +409,7 @@ class LineApproach:
 
     mode: int
     frequency_hz: float
-    line: ExcitationLine
+    line: ExcitationLine | FamilyLine
     closest_frequency_hz: float
     speed: float
     relative_distance: float
@@ -324,8 +450,9 @@ class CampbellResult:
         Their undamped eigenfrequencies (Hz).
     elements : list of str
         Dominant element of each shown mode.
-    lines : tuple of ExcitationLine
+    lines : tuple of ExcitationLine or FamilyLine
     line_frequencies_hz : ndarray, shape (n_lines, n_speeds)
+        NaN where a family's line does not exist.
     resonances : tuple of Resonance
         In speed order.
     near_misses : tuple of LineApproach
@@ -341,7 +468,7 @@ class CampbellResult:
     mode_numbers: list[int]
     eigenfrequencies_hz: np.ndarray
     elements: list[str | None]
-    lines: tuple[ExcitationLine, ...]
+    lines: tuple[ExcitationLine | FamilyLine, ...]
     line_frequencies_hz: np.ndarray
     resonances: tuple[Resonance, ...]
     near_misses: tuple[LineApproach, ...]
@@ -358,7 +485,8 @@ class CampbellResult:
             "eigenfrequencies_hz": [float(f) for f in self.eigenfrequencies_hz],
             "elements": list(self.elements),
             "lines": [
-                {"label": ln.label, "kind": ln.kind, "frequency_hz": [float(f) for f in fr]}
+                {"label": ln.label, "kind": ln.kind,
+                 "frequency_hz": [float(f) if math.isfinite(f) else None for f in fr]}
                 for ln, fr in zip(self.lines, self.line_frequencies_hz)
             ],
             "resonances": [
@@ -391,11 +519,11 @@ class CampbellResult:
             out.append(f"{n:4d} {f:9.2f}  {e}")
         out.append("")
         out.append(f"resonances ({len(self.resonances)})")
-        out.append(f"{'':>5} {'km/h':>7} {'f [Hz]':>9} {'mode':>4} {'line':<14} {'kind':<8} element")
+        out.append(f"{'':>5} {'km/h':>7} {'f [Hz]':>9} {'mode':>4} {'line':<14} {'kind':<11} element")
         for r in self.resonances:
             out.append(
                 f"{r.label:>5} {r.speed * 3.6:7.2f} {r.frequency_hz:9.2f} {r.mode:4d} {r.line.label:<14} "
-                f"{r.line.kind:<8} {r.element}"
+                f"{r.line.kind:<11} {r.element}"
             )
         out.append("")
         out.append(f"near misses within {self.margin:.1%} ({len(self.near_misses)})")
@@ -481,44 +609,103 @@ def _speeds_at_f1(
     return out
 
 
-def _select_lines(lines: Iterable[str] | Iterable[ExcitationLine] | None) -> list[ExcitationLine]:
+def _select_lines(
+    params: DriveParams,
+    lines: Iterable[str] | Iterable[ExcitationLine | FamilyLine] | None,
+    families: Sequence[LineFamily] | None,
+    speeds: np.ndarray,
+) -> tuple[list[ExcitationLine | FamilyLine], np.ndarray]:
+    """The diagram's lines and their frequencies on ``speeds``.
+
+    Kinds (strings): the closed-form inverter lines of those kinds and every line of the families (default
+    :data:`FAMILIES`) of those kinds. Explicit lines: those, plus the lines of ``families`` if given.
+    """
     if lines is None:
-        return excitation_lines()
+        lines = KINDS
     lines = list(lines)
-    if all(isinstance(x, ExcitationLine) for x in lines):
-        return lines  # type: ignore[return-value]
-    if all(isinstance(x, str) for x in lines):
-        return excitation_lines(kinds=lines)  # type: ignore[arg-type]
-    raise InputError("lines must be line kinds or ExcitationLine objects", key="lines")
+    if lines and all(isinstance(x, str) for x in lines):
+        kinds = [str(x) for x in lines]
+        for k in kinds:
+            if k not in KINDS:
+                raise InputError(f"unknown line kind '{k}' (known: {', '.join(KINDS)})", key="lines")
+        pwm = [k for k in kinds if k in PWM_KINDS]
+        chosen: list[ExcitationLine | FamilyLine] = list(excitation_lines(kinds=pwm)) if pwm else []
+        fams = list(FAMILIES.values()) if families is None else list(families)
+    elif all(isinstance(x, (ExcitationLine, FamilyLine)) for x in lines):
+        kinds = None
+        chosen = list(lines)  # type: ignore[arg-type]
+        fams = [] if families is None else list(families)
+    else:
+        raise InputError("lines must be line kinds or ExcitationLine/FamilyLine objects", key="lines")
+    freqs = [np.asarray(ln.frequency_at(params, speeds), dtype=float) for ln in chosen]
+    for fam in fams:
+        fl, ff = family_lines(params, fam, speeds)
+        for ln, f in zip(fl, ff):
+            if kinds is None or ln.kind in kinds:
+                chosen.append(ln)
+                freqs.append(f)
+    return chosen, (np.array(freqs) if freqs else np.zeros((0, len(speeds))))
+
+
+def _family_crossings(
+    params: DriveParams, line: FamilyLine, fr: np.ndarray, speeds: np.ndarray, fe: float
+) -> list[float]:
+    """Speeds at which a family's line equals ``fe``: sign changes on the grid, refined by ``brentq``.
+
+    A sign change across which the line jumps (the refined point is not a root: the line steps over the
+    eigenfrequency, e.g. at a change of pulse pattern) does not count; nor does a segment with a NaN end.
+    """
+    g = fr - fe
+    out: list[float] = []
+
+    def h(v: float) -> float:
+        return float(line.frequency_at(params, v)[0]) - fe
+
+    for j in range(len(speeds) - 1):
+        a, b = g[j], g[j + 1]
+        if not (math.isfinite(a) and math.isfinite(b)):
+            continue
+        if a == 0.0:
+            out.append(float(speeds[j]))
+        elif a * b < 0.0:
+            v = brentq(h, float(speeds[j]), float(speeds[j + 1]), xtol=1e-12, rtol=1e-14)
+            if abs(h(v)) <= 1e-6 * max(fe, 1.0):
+                out.append(float(v))
+    if len(g) and g[-1] == 0.0:
+        out.append(float(speeds[-1]))
+    return out
 
 
 def campbell_diagram(
     params: DriveParams,
     speed_max: float | None = None,
     n_speeds: int | None = None,
-    lines: Iterable[str] | Iterable[ExcitationLine] | None = None,
+    lines: Iterable[str] | Iterable[ExcitationLine | FamilyLine] | None = None,
     margin: float = 0.03,
     torque: float | None = None,
+    families: Sequence[LineFamily] | None = None,
 ) -> CampbellResult:
     """Campbell diagram of the drive from standstill to ``speed_max``.
 
     Parameters
     ----------
     params : DriveParams
-        The parameter set (chain, motor, control, inverter carrier).
+        The parameter set (chain, motor, control, inverter carrier, gear teeth, maximum speed).
     speed_max : float, optional
         Highest vehicle speed (m/s); default the vehicle's maximum speed ``vehicle.max_speed``.
     n_speeds : int, optional
-        Points of the speed grid from 0 to ``speed_max`` for the line arrays (the crossings are
-        solved exactly, not on the grid); default a step of at most 0.5 km/h (173 points to 86 km/h,
-        401 to 200 km/h).
-    lines : iterable of str or of ExcitationLine, optional
-        Line kinds (``"torque"``, ``"current"``, ``"harmonic"``) for the default orders of
-        :func:`excitation_lines`, or explicit lines; default: all three kinds.
+        Points of the speed grid from 0 to ``speed_max`` for the line arrays (the crossings of the
+        inverter's lines are solved exactly, those of families refined from the grid); default a step of
+        at most 0.5 km/h (173 points to 86 km/h, 401 to 200 km/h).
+    lines : iterable of str or of ExcitationLine/FamilyLine, optional
+        Line kinds (:data:`KINDS`): the default orders of :func:`excitation_lines` for the inverter's
+        kinds and the lines of those kinds of every family; or explicit lines. Default: every kind.
     margin : float
         Relative margin of the near misses (-).
     torque : float, optional
         Constant motor torque (N·m) for the slip; default ``torque_max`` limited by the power.
+    families : sequence of LineFamily, optional
+        Line families; default :data:`FAMILIES` when ``lines`` are kinds, none when they are explicit.
 
     Returns
     -------
@@ -534,7 +721,6 @@ def campbell_diagram(
         raise InputError(f"n_speeds must be >= 2, got {n_speeds!r}", key="n_speeds")
     if not (math.isfinite(margin) and 0.0 <= margin < 1.0):
         raise InputError(f"margin must lie in [0, 1), got {margin!r}", key="margin")
-    selected = _select_lines(lines)
     modal = modal_analysis(params)
     elastic = [j for j, f in enumerate(modal.frequency_hz) if f > 0.0]
     numbers = [j + 1 for j in elastic]
@@ -545,27 +731,39 @@ def campbell_diagram(
 
     speeds = np.linspace(0.0, speed_max, int(n_speeds))
     f1 = np.asarray(supply_frequency(params, speeds, torque), dtype=float)
-    freqs = np.array([ln.frequency(f1, f_c) for ln in selected]) if selected else np.zeros((0, len(speeds)))
+    selected, freqs = _select_lines(params, lines, families, speeds)
+    if torque is not None:  # the inverter's lines at the given torque (families take none)
+        for li, ln in enumerate(selected):
+            if isinstance(ln, ExcitationLine):
+                freqs[li] = ln.frequency(f1, f_c)
     affine = _affine_f1(params, speed_max, torque)
 
-    found: list[tuple[float, int, float, float, ExcitationLine, str | None]] = []
+    found: list[tuple[float, int, float, float, ExcitationLine | FamilyLine, str | None]] = []
     misses: list[LineApproach] = []
     for li, ln in enumerate(selected):
-        a, b = ln.carrier_multiple * f_c, ln.f1_multiple
         for mi, fe in enumerate(f_e):
             hits: list[tuple[float, float]] = []
-            if b != 0:
-                for target_f in (fe, -fe):  # |a + b f1| = fe
-                    f1_star = (target_f - a) / b
-                    hits.extend(
-                        (v, f1_star) for v in _speeds_at_f1(params, f1_star, speeds, f1, affine, torque)
-                    )
+            if isinstance(ln, ExcitationLine):
+                a, b = ln.carrier_multiple * f_c, ln.f1_multiple
+                if b != 0:
+                    for target_f in (fe, -fe):  # |a + b f1| = fe
+                        f1_star = (target_f - a) / b
+                        hits.extend(
+                            (v, f1_star) for v in _speeds_at_f1(params, f1_star, speeds, f1, affine, torque)
+                        )
+            else:
+                hits = [
+                    (v, float(supply_frequency(params, v, torque)))
+                    for v in _family_crossings(params, ln, freqs[li], speeds, float(fe))
+                ]
             for v, f1_star in hits:
                 found.append((v, numbers[mi], float(fe), float(f1_star), ln, elements[mi]))
             if hits:
                 continue
             rel = np.abs(freqs[li] - fe) / fe
-            k = int(np.argmin(rel))
+            if not np.isfinite(rel).any():
+                continue
+            k = int(np.nanargmin(rel))
             if rel[k] <= margin:
                 misses.append(
                     LineApproach(

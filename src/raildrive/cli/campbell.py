@@ -17,14 +17,15 @@ from ._common import (
 )
 
 # as analysis.campbell.KINDS (which checks them), kept here so the command line starts without the analysis
-KINDS = ("torque", "current", "harmonic")
+KINDS = ("pwm-torque", "pwm-current", "harmonic", "mesh", "dc-link", "sensor")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "campbell",
-        help="Campbell diagram: PWM excitation lines against the eigenfrequencies, with resonances",
-        description="Excitation lines of the inverter over vehicle speed against the chain's eigenfrequencies"
+        help="Campbell diagram: excitation lines (PWM, gear mesh, ...) against the eigenfrequencies, with resonances",
+        description="Excitation lines (inverter, gear mesh and the other line families) over vehicle speed "
+        "against the chain's eigenfrequencies"
         " (modes 2..N); every crossing in the speed range (resonances I, II, ... in speed order) and the "
         "near misses within --margin. Writes a figure (PNG, PDF or SVG) only with --out.",
     )

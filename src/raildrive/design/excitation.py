@@ -61,8 +61,8 @@ def default_lines() -> list[ExcitationLine]:
     the current sidebands of the study's Eq. 18/19 for m = 1, 2 (two orders each)."""
     return (
         excitation_lines(kinds=("harmonic",), harmonics=(3, 6, 12))
-        + excitation_lines(kinds=("torque",), carrier_multiples=(1, 2, 3), torque_sidebands=2)
-        + excitation_lines(kinds=("current",), carrier_multiples=(1, 2), current_sidebands=2)
+        + excitation_lines(kinds=("pwm-torque",), carrier_multiples=(1, 2, 3), torque_sidebands=2)
+        + excitation_lines(kinds=("pwm-current",), carrier_multiples=(1, 2), current_sidebands=2)
     )
 
 

@@ -113,7 +113,7 @@ def analyse_resonance(
     match = identify_line(win.f_peak, win.t_peak, [(ln.label, line_at(ln)) for ln in lines])
     line = next(ln for ln in lines if ln.label == match.label)
     f1 = _f1_at(result, win.t_peak)
-    current = [ln for ln in lines if ln.kind == "current"] or lines
+    current = [ln for ln in lines if ln.kind == "pwm-current"] or lines
     near = min(current, key=lambda ln: abs(float(ln.frequency(f1, f_c)) - win.f_peak))
     v = np.asarray(result["v"], dtype=float)
     return RunResonance(

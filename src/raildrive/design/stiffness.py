@@ -51,7 +51,9 @@ __all__ = [
 def design_lines() -> list[ExcitationLine]:
     """Default lines of the design: the machine's torque lines of carrier multiples 1-4 (two sideband
     orders each) and the harmonics 6f1 and 12f1."""
-    return excitation_lines(kinds=("torque",), carrier_multiples=(1, 2, 3, 4), torque_sidebands=2) + excitation_lines(
+    return excitation_lines(
+        kinds=("pwm-torque",), carrier_multiples=(1, 2, 3, 4), torque_sidebands=2
+    ) + excitation_lines(
         kinds=("harmonic",), harmonics=(6, 12)
     )
 

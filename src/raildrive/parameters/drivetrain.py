@@ -58,6 +58,73 @@ class Spring(ParamModel):
         return self
 
 
+#: relative tolerance of the tooth ratio z2/z1 against the gear ratio: a ratio quoted to two decimals
+#: (±0.005 on about 4) is within 0.13 % of its tooth ratio
+TOOTH_RATIO_TOLERANCE = 2e-3
+
+
+class GearMesh(ParamModel):
+    """The gear stage's teeth and the mesh excitations (docs/theory/gear_mesh.md).
+
+    The tooth counts set the mesh frequency ``f_z = z1 f_pinion`` (Campbell lines). The time-domain
+    excitations act across the mesh spring (``spring``, a spring that crosses the gear): the static
+    transmission error ``e(theta) = sum_k e_k cos(k z1 theta + phi_k)`` at the pinion's base circle
+    (``theta`` the pinion angle), the mesh-stiffness variation and the backlash. All three are off by default
+    (zero amplitude, zero variation, zero backlash): the chain is then exactly the linear one.
+    """
+
+    teeth_pinion: int = Field(20, description="number of teeth z1 of the pinion (motor side) [-]", ge=5, strict=True)
+    teeth_gear: int = Field(86, description="number of teeth z2 of the gear wheel (wheelset side) [-]", ge=5,
+                            strict=True)
+    spring: str = Field("k_mesh", description="the chain's spring that is the gear mesh (crosses the gear)")
+    base_radius_pinion: float = quantity(
+        0.0884, unit="m", description="base-circle radius r_b1 of the pinion (m_n 9 mm, 18° helix, 20 teeth)", gt=0
+    )
+    transmission_error: tuple[float, ...] = Field(
+        (),
+        description="amplitudes e_k of the static transmission error's mesh harmonics k = 1, 2, ... along the "
+        "line of action (m; a ground class 5-6 helical pair: about 0.5-2e-6 at k = 1) [m]",
+        json_schema_extra={"unit": "m"},
+    )
+    transmission_error_phase: tuple[float, ...] = Field(
+        (), description="phases phi_k of the harmonics (default 0) [rad]", json_schema_extra={"unit": "rad"}
+    )
+    stiffness_variation: float = quantity(
+        0.0,
+        unit="-",
+        description="peak-to-peak mesh-stiffness variation over a mesh cycle relative to the mean, "
+        "(k_max - k_min)/k_mean, applied as k_mean (1 + variation/2 cos(z1 theta)) (ISO 6336 contact-line "
+        "estimate 0.19 for the default helical pair)",
+        ge=0,
+        lt=2,
+    )
+    backlash: float = quantity(
+        0.0,
+        unit="rad",
+        description="circumferential free play of the mesh at the pinion, j_bn / (r_b1 cos beta_b) "
+        "(ISO/TR 10064-2 minimum for the default pair: 4.6e-3); 0: no free play",
+        ge=0,
+    )
+
+    @model_validator(mode="after")
+    def _phases(self) -> GearMesh:
+        if any(a < 0.0 or not math.isfinite(a) for a in self.transmission_error):
+            raise ValueError("transmission_error amplitudes must be finite and >= 0 (m)")
+        if len(self.transmission_error_phase) > len(self.transmission_error):
+            raise ValueError("transmission_error_phase has more entries than transmission_error")
+        return self
+
+    @property
+    def tooth_ratio(self) -> float:
+        """z2 / z1."""
+        return self.teeth_gear / self.teeth_pinion
+
+    @property
+    def active(self) -> bool:
+        """Whether any time-domain excitation of the mesh is switched on."""
+        return any(a > 0.0 for a in self.transmission_error) or self.stiffness_variation > 0.0 or self.backlash > 0.0
+
+
 class Drivetrain(ParamModel):
     """The torsional chain of one wheelset drive."""
 
@@ -73,6 +140,11 @@ class Drivetrain(ParamModel):
     )
     pinion_shaft: str = Field("k_R", description="spring whose torque is the pinion driving torque")
     axle: str = Field("k_A", description="spring between the two wheels (the axle)")
+    gear_mesh: GearMesh | None = Field(
+        None,
+        description="teeth of the gear stage and its mesh excitations; None: teeth not modelled (no mesh lines, "
+        "no mesh excitation)",
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> Drivetrain:
@@ -94,6 +166,18 @@ class Drivetrain(ParamModel):
         for role, name in (("pinion_shaft", self.pinion_shaft), ("axle", self.axle)):
             if name not in snames:
                 raise ValueError(f"{role} '{name}' is not a spring of the chain (springs: {snames})")
+        gm = self.gear_mesh
+        if gm is None:
+            pass
+        elif abs(gm.tooth_ratio - self.gear_ratio) > TOOTH_RATIO_TOLERANCE * self.gear_ratio:
+            raise ValueError(
+                f"gear_mesh: the tooth ratio {gm.teeth_gear}/{gm.teeth_pinion} = {gm.tooth_ratio:.4f} is not the "
+                f"gear ratio {self.gear_ratio:g} (tolerance {TOOTH_RATIO_TOLERANCE:.1%})"
+            )
+        elif gm.spring not in snames:
+            raise ValueError(f"gear_mesh.spring '{gm.spring}' is not a spring of the chain (springs: {snames})")
+        elif {sides[e] for e in self.springs[gm.spring].between} != {"motor", "wheelset"}:
+            raise ValueError(f"gear_mesh.spring '{gm.spring}' does not cross the gear")
         # connectivity: one rigid-body mode only
         parent = {n: n for n in names}
 

@@ -29,8 +29,10 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["CROWD_PT", "crowded_cluster", "plot_campbell", "spread"]
 
-_STYLE = {"torque": "-", "current": "--", "harmonic": ":"}
+_STYLE = {"pwm-torque": "-", "pwm-current": "--", "harmonic": ":", "mesh": "-."}
 _COLOURS = {0: "tab:green", 1: "tab:blue", 2: "tab:orange", 3: "tab:purple"}
+#: colours of the lines of a family (no carrier multiple), by kind
+_KIND_COLOURS = {"mesh": "tab:red", "dc-link": "tab:olive", "sensor": "tab:cyan"}
 #: Markers (crossings and near misses) closer than this on the page (points), about four numerals wide, count
 #: as crowded: their numerals and the lines converging there cannot be told apart.
 CROWD_PT = 48.0
@@ -155,7 +157,8 @@ def _draw(ax: Any, page: _Page, result: CampbellResult, v_kmh: np.ndarray, *, zo
     # excitation lines; labels at the right end (in the margin) or where a line leaves the range
     right: list[tuple[float, str, str]] = []
     for ln, fr in zip(result.lines, result.line_frequencies_hz):
-        colour = _COLOURS.get(ln.carrier_multiple, "tab:brown")
+        m = getattr(ln, "carrier_multiple", None)
+        colour = _COLOURS.get(m, "tab:brown") if m is not None else _KIND_COLOURS.get(ln.kind, "tab:brown")
         ax.plot(v_kmh, fr, _STYLE.get(ln.kind, "-."), color=colour, lw=0.9, zorder=2)
         inside = (v_kmh >= x_lo) & (v_kmh <= x_hi) & (fr >= f_lo) & (fr <= f_hi)
         if not inside.any():
@@ -319,11 +322,14 @@ def plot_campbell(
                     fontsize=_FONT_NUM, color="red", fontweight="bold", zorder=8)
 
     handles = [
-        Line2D([], [], ls=_STYLE[k], color="k", label=lab)
+        Line2D([], [], ls=_STYLE.get(k, "-."), color="k", label=lab)
         for k, lab in (
-            ("torque", "torque lines"),
-            ("current", "current sidebands (Eq. 18/19)"),
+            ("pwm-torque", "torque lines"),
+            ("pwm-current", "current sidebands (Eq. 18/19)"),
             ("harmonic", "harmonics of f1"),
+            ("mesh", "gear mesh k·z1·f_pinion"),
+            ("dc-link", "DC link"),
+            ("sensor", "sensors"),
         )
         if any(ln.kind == k for ln in result.lines)
     ]

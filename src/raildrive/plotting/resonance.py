@@ -169,7 +169,7 @@ def fig14(rep: ResonanceReproduction, out: Path) -> Path:
     labels = [lab for lab in FIGURE14_LINES if any(ln.label == lab for ln in pts[0].lines)]
     for lab in labels:
         kind = next(ln.kind for ln in pts[0].lines if ln.label == lab)
-        style = {"torque": "-o", "current": "--x", "harmonic": ":s"}[kind]
+        style = {"pwm-torque": "-o", "pwm-current": "--x", "harmonic": ":s", "mesh": "-.d"}[kind]
         for row, ch in ((0, "torque_k_R"), (1, "M_e")):
             y = np.array([p.of(lab, ch) for p in pts])
             ax[row, 0].semilogy(v, np.maximum(y, 1e-3), style, ms=4, label=f"{lab} ({kind})")

@@ -153,7 +153,7 @@ def study_rows(rep: ResonanceReproduction) -> list[list[str]]:
     ok = abs(fl - sl) <= tol["frequency_hz"]
     kind = (
         "the line agrees: a current sideband"
-        if nom.line.kind == "current"
+        if nom.line.kind == "pwm-current"
         else f"the line differs: {nom.line.label} is a {nom.line.kind} line, not a current sideband (below)"
     )
     rows.append(
@@ -361,7 +361,7 @@ def _current_vs_torque(rep: ResonanceReproduction) -> str | None:
         "the sidebands of the phase voltage and current (f_PWM ± 2f1, …); a symmetric three-phase machine turns "
         f"them into torque at f_PWM ± 3f1 (docs/theory/inverter.md). This run shows it: {numbers}. "
     )
-    if rep.nominal.line.kind == "current":
+    if rep.nominal.line.kind == "pwm-current":
         return text + (
             f"The resonance of this run is nevertheless excited by the current sideband {rep.nominal.line.label}."
         )

@@ -32,7 +32,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from ..analysis.campbell import STUDY_SPEED_MAX, campbell_diagram
+from ..analysis.campbell import PWM_KINDS, STUDY_SPEED_MAX, campbell_diagram
 from ..design._study import run_grid_sweep
 from ..design.excitation import FIGURE14_SPEEDS_KMH, default_lines, harmonic_magnitudes
 from ..design.resonance import analyse_resonance, crossing_speeds, quasi_static_estimates
@@ -178,7 +178,8 @@ def reproduce_resonance(
     k0 = params.drivetrain.springs["k_R"].stiffness
 
     t0 = time.perf_counter()
-    campbell = campbell_diagram(params, speed_max=STUDY_SPEED_MAX)  # the study's Figure 11: 0-86 km/h
+    # the study's Figure 11: its inverter lines, 0-86 km/h
+    campbell = campbell_diagram(params, speed_max=STUDY_SPEED_MAX, lines=PWM_KINDS)
     timing["campbell"] = time.perf_counter() - t0
 
     ratios = QUICK_RATIOS if quick else FULL_RATIOS
