@@ -26,7 +26,7 @@ from ..analysis.modal import modal_analysis
 from ..models.drivetrain import chain_matrices
 from ..parameters import DriveParams
 
-__all__ = ["QuasiStaticPeak", "modal_gain", "quasi_static_peak"]
+__all__ = ["QuasiStaticPeak", "modal_gain", "quasi_static_peak", "transmission_error_response"]
 
 
 def modal_gain(params: DriveParams, spring: str, mode: int) -> tuple[float, float, float]:
@@ -120,3 +120,63 @@ def quasi_static_peak(
         dfdv = np.gradient(f_line, v)[k]
         sweep = abs(2.0 * math.pi * dfdv * acceleration) / (zeta * wj) ** 2
     return QuasiStaticPeak(float(T[k]), float(v[k]), float(f_line[k]), f_j, zeta, float(M[k]), float(sweep))
+
+
+def transmission_error_response(
+    params: DriveParams,
+    frequency_hz: float,
+    amplitude: float,
+    springs: Sequence[str] | None = None,
+) -> dict[str, complex]:
+    """Steady-state spring torques (N·m, complex amplitudes) for a transmission error ``amplitude cos(omega t)``.
+
+    The error ``e`` (m, along the line of action) acts inside the mesh spring: its torque is
+    ``k (delta - s e) + c (delta' - s e')`` with ``s = 1/r_b1`` on the motor side (``1/(i r_b1)`` on the
+    wheelset side), so the chain ``M phi'' + C phi' + K phi = b (k + i omega c) s e`` with ``b`` the mesh's
+    row of ``B`` (docs/theory/gear_mesh.md). The response is summed over every mode of the chain's
+    matrices, here by solving ``(K - omega² M + i omega C) Phi = b (k + i omega c) s E`` directly (the same
+    linear model as the modal analysis, without its truncation to one mode).
+
+    Parameters
+    ----------
+    params : DriveParams
+        With ``drivetrain.gear_mesh`` (base radius, mesh spring).
+    frequency_hz : float
+        Excitation frequency (Hz), e.g. the mesh frequency ``z1 f_pinion``.
+    amplitude : float
+        Transmission-error amplitude (m).
+    springs : sequence of str, optional
+        Springs to report; default all. The mesh's own torque includes the error.
+
+    Returns
+    -------
+    dict of str -> complex
+        Torque amplitude of each spring on its own side (N·m); ``abs`` is the amplitude.
+
+    Notes
+    -----
+    The wheel–rail contact is left out: its linearised dampers act at the wheels, whose motion at mesh
+    frequencies (hundreds of Hz) is two orders below the pinion's.
+    """
+    chain = params.drivetrain
+    gm = chain.gear_mesh
+    if gm is None:
+        raise ValueError("the parameter set gives no gear_mesh")
+    mats = chain_matrices(chain)  # physical coordinates, as the kernel
+    r = mats.spring_names.index(gm.spring)
+    side = chain.spring_side(chain.springs[gm.spring])
+    s = (1.0 if side == "motor" else 1.0 / chain.gear_ratio) / gm.base_radius_pinion
+    w = 2.0 * math.pi * float(frequency_hz)
+    z_mesh = mats.k[r] + 1j * w * mats.c[r]
+    A = mats.K - w * w * mats.M + 1j * w * mats.C
+    # the chain is free-free: A is regular for w > 0
+    phi = np.linalg.solve(A, mats.B[r] * z_mesh * s * float(amplitude))
+    out: dict[str, complex] = {}
+    for q, name in enumerate(mats.spring_names):
+        if springs is not None and name not in springs:
+            continue
+        tw = complex(mats.B[q] @ phi)
+        if q == r:
+            tw -= s * float(amplitude)
+        out[name] = complex((mats.k[q] + 1j * w * mats.c[q]) * tw)
+    return out

@@ -18,7 +18,15 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.campbell import ExcitationLine, campbell_diagram, excitation_lines
+from ..analysis.campbell import (
+    FAMILIES,
+    ExcitationLine,
+    FamilyLine,
+    LineFamily,
+    campbell_diagram,
+    excitation_lines,
+    family_lines,
+)
 from ..analysis.resonance import ResonanceWindow, identify_line
 from ..errors import RunError
 from ..parameters import DriveParams, with_overrides
@@ -44,8 +52,9 @@ class RunResonance:
         Time (s) and vehicle speed (m/s) of the peak.
     f1_hz : float
         Recorded supply frequency then (Hz).
-    line : ExcitationLine
-        The line nearest to the FFT peak at that moment.
+    line : ExcitationLine or FamilyLine
+        The line nearest to the FFT peak at that moment (an inverter line or a line of a family, e.g. the
+        gear mesh's ``f_z``).
     line_frequency_hz : float
     nearest_current : (ExcitationLine, float)
         The nearest current sideband (the study's Eq. 18/19) and its frequency then (Hz).
@@ -59,7 +68,7 @@ class RunResonance:
     time_s: float
     speed: float
     f1_hz: float
-    line: ExcitationLine
+    line: ExcitationLine | FamilyLine
     line_frequency_hz: float
     nearest_current: tuple[ExcitationLine, float]
     t_end: float
@@ -79,7 +88,8 @@ def analyse_resonance(
     result: Any,
     channel: str = "torque_k_R",
     mode: int = 5,
-    lines: Sequence[ExcitationLine] | None = None,
+    lines: Sequence[ExcitationLine | FamilyLine] | None = None,
+    families: Sequence[LineFamily] | None = None,
 ) -> RunResonance:
     """Resonance window, FFT and exciting line of a run (channels ``channel``, ``f_1``, ``v``).
 
@@ -92,8 +102,12 @@ def analyse_resonance(
     channel : str
     mode : int
         Mode number (1 = rigid rotation).
-    lines : sequence of ExcitationLine, optional
+    lines : sequence of ExcitationLine or FamilyLine, optional
         Candidates; default every line of :func:`raildrive.analysis.campbell.excitation_lines`.
+    families : sequence of LineFamily, optional
+        Further candidates: every line of these families (default those of
+        :data:`raildrive.analysis.campbell.FAMILIES`, e.g. the gear mesh), evaluated at the run's
+        recorded vehicle speed.
 
     Raises
     ------
@@ -105,15 +119,21 @@ def analyse_resonance(
         raise RunError(f"the run shows no content of '{channel}' in the band of eigenfrequency {mode}")
     win = resp.window
     lines = list(excitation_lines() if lines is None else lines)
+    for fam in FAMILIES.values() if families is None else families:
+        lines += family_lines(params, fam, np.zeros(1))[0]
     f_c = params.inverter.f_carrier
+    tv = np.asarray(result.time_of("v"))
+    vv = np.asarray(result["v"], dtype=float)
 
-    def line_at(ln: ExcitationLine) -> Callable[[float], float]:
-        return lambda t: float(ln.frequency(_f1_at(result, t), f_c))
+    def line_at(ln: ExcitationLine | FamilyLine) -> Callable[[float], float]:
+        if isinstance(ln, ExcitationLine):
+            return lambda t: float(ln.frequency(_f1_at(result, t), f_c))
+        return lambda t: float(ln.frequency_at(params, float(np.interp(t, tv, vv)))[0])
 
     match = identify_line(win.f_peak, win.t_peak, [(ln.label, line_at(ln)) for ln in lines])
     line = next(ln for ln in lines if ln.label == match.label)
     f1 = _f1_at(result, win.t_peak)
-    current = [ln for ln in lines if ln.kind == "pwm-current"] or lines
+    current = [ln for ln in lines if ln.kind == "pwm-current"] or excitation_lines(["pwm-current"])
     near = min(current, key=lambda ln: abs(float(ln.frequency(f1, f_c)) - win.f_peak))
     v = np.asarray(result["v"], dtype=float)
     return RunResonance(
@@ -124,7 +144,7 @@ def analyse_resonance(
         speed=resp.speed,
         f1_hz=f1,
         line=line,
-        line_frequency_hz=float(line.frequency(f1, f_c)),
+        line_frequency_hz=line_at(line)(win.t_peak),
         nearest_current=(near, float(near.frequency(f1, f_c))),
         t_end=float(result.time[-1]),
         v_end=float(v[-1]),
@@ -140,7 +160,8 @@ def crossing_speeds(
     mode: int = 5,
     speed_max: float = 86.0 / 3.6,
 ) -> dict[float, list[float]]:
-    """Campbell crossings (km/h) of eigenfrequency ``mode`` with ``line``, 0..``speed_max``, per stiffness ratio."""
+    """Campbell crossings (km/h) of eigenfrequency ``mode`` with ``line``, 0..``speed_max``, per stiffness ratio
+    (default 0..86 km/h, the study's run; pass ``params.vehicle.max_speed`` for the whole range)."""
     path = f"drivetrain.springs.{spring}.stiffness"
     k0 = params.drivetrain.springs[spring].stiffness
     out: dict[float, list[float]] = {}

@@ -108,6 +108,8 @@ class GearMesh(ParamModel):
 
     @model_validator(mode="after")
     def _phases(self) -> GearMesh:
+        if len(self.transmission_error) > 3:
+            raise ValueError("transmission_error: at most 3 mesh harmonics (k = 1, 2, 3)")
         if any(a < 0.0 or not math.isfinite(a) for a in self.transmission_error):
             raise ValueError("transmission_error amplitudes must be finite and >= 0 (m)")
         if len(self.transmission_error_phase) > len(self.transmission_error):

@@ -18,6 +18,7 @@ from ..control import layout as cl
 from ..errors import ScenarioError
 from ..models.adhesion import pack_condition
 from ..models.drivetrain import chain_matrices
+from ..models.gear_mesh import N_GM, pack_gear_mesh
 from ..models.motor import pack_motor
 from ..models.vehicle import pack_vehicle, pack_vehicle_values
 from ..parameters.drive import DriveParams
@@ -355,6 +356,16 @@ def assemble(params: DriveParams, scenario: Scenario,
         idr[d, sl.ID_V] = _wheelset_speed_index(layout, vehicle, d, body_model)
         idr[d, sl.ID_MESH] = s0 + _mesh_spring(chain)
         pd[d, sl.PD_GEAR] = chain.gear_ratio
+        if chain.gear_mesh is not None and chain.gear_mesh.active:
+            if chain.spring_index(chain.gear_mesh.spring) != _mesh_spring(chain):
+                raise ScenarioError(f"gear_mesh.spring '{chain.gear_mesh.spring}' is not the chain's first spring "
+                                    "across the gear", file=f"scenario '{scenario.name}'", key="drivetrain.gear_mesh")
+            if method == "exponential":
+                raise ScenarioError("the gear mesh's excitations (transmission error, stiffness variation, "
+                                    "backlash) act inside the chain, which the exponential integrator treats as "
+                                    "linear: use solver.averaged_integrator = \"rk4\" or the switching inverter",
+                                    file=f"scenario '{scenario.name}'", key="solver.averaged_integrator")
+            pd[d, sl.PD_GM0 : sl.PD_GM0 + N_GM] = pack_gear_mesh(chain)
     if not locomotive:
         pv = pack_vehicle(params.vehicle, scenario.gradient)[None, :]
     elif vehicle == "shares":

@@ -44,6 +44,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..models.gear_mesh import N_GM
+
 # --- global plant floats pg ---------------------------------------------------------------------
 (
     PG_LAMBDA0,  # contact eigenvalue bound times speed, max over wheels of r² slope G a b c11 / J (m/s · 1/s)
@@ -69,8 +71,9 @@ import numpy as np
     PD_BENCH_U,  # bench voltage vector amplitude (V)
     PD_BENCH_W,  # bench supply angular frequency (rad/s)
     PD_GEAR,  # gear ratio (-)
-    N_PD,
+    PD_GM0,  # first of the gear mesh's N_GM floats (raildrive.models.gear_mesh; GM_ON = 0: off)
 ) = range(12)
+N_PD = PD_GM0 + N_GM
 
 # --- per-drive integers idr[d] ------------------------------------------------------------------
 (

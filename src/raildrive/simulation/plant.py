@@ -15,6 +15,7 @@ from .._jit import loop_njit
 from ..models.adhesion import creep_force_row
 from ..models.body import IN_D_AERO, IN_ETA, IN_F_X, IN_G_X, IN_G_Z, IN_R_RAIL, IN_R_TRAIN, IN_T_H, N_INPUTS
 from ..models.creep_combined import polach_combined_row
+from ..models.gear_mesh import GM_ON, GM_PINION_B, mesh_torque
 from ..models.inverter import clarke_legs
 from ..models.motor import R1, R2, flux_derivatives, torque
 from ..models.vehicle import GRADE_ACC, M_TOTAL, V_EPS, running_resistance
@@ -52,6 +53,7 @@ from .layout import (
     PD_BENCH_U,
     PD_BENCH_W,
     PD_GEAR,
+    PD_GM0,
     PD_HALF_UDC,
     PD_RIP_A,
     PD_RIP_W,
@@ -241,11 +243,16 @@ def derivatives(t, y, dy, P, W):
             dd = sp_ba[r] * y[spd_of[a]] + sp_bb[r] * y[spd_of[b]]
             cd = sp_c[r] * dd
             t_r = sp_k[r] * (sp_ba[r] * y[ang_of[a]] + sp_bb[r] * y[ang_of[b]]) + cd
+            p_r = cd * dd
+            if r == idr[d, ID_MESH]:
+                if pd[d, PD_GM0 + GM_ON] != 0.0:  # transmission error, stiffness variation, backlash
+                    pin = b if pd[d, PD_GM0 + GM_PINION_B] != 0.0 else a
+                    t_r, p_r = mesh_torque(sp_ba[r] * y[ang_of[a]] + sp_bb[r] * y[ang_of[b]], dd, y[ang_of[pin]],
+                                           y[spd_of[pin]], sp_k[r], sp_c[r], pd, d, PD_GM0)
+                W.tmesh[d] = t_r
             tq[a] -= sp_ba[r] * t_r
             tq[b] -= sp_bb[r] * t_r
-            p_damp += cd * dd
-            if r == idr[d, ID_MESH]:
-                W.tmesh[d] = t_r
+            p_damp += p_r
         dy[idr[d, ID_INT] + DI_DAMP] = p_damp if mode != MODE_BENCH else 0.0
     # wheel loads from the body (else fixed), with the rail's irregularity under each wheelset on a route
     route = ig[IG_ROUTE] > 0
