@@ -574,6 +574,9 @@ def write_report(rep: ResonanceReproduction, path: str | Path) -> Path:
     )
     _harmonics_table(doc, rep)
 
+    if rep.whole_range is not None:
+        _whole_range(doc, rep)
+
     doc.heading("Where the run differs from the study", 2)
     items = [_current_vs_torque(rep), _no_3f1(rep)] if rep.harmonics else []
     items += [_stiffening(rep), _damping_item(rep)]
@@ -634,3 +637,78 @@ def _damping_rows(rep: ResonanceReproduction) -> list[list[str]]:
             ]
         )
     return rows
+
+
+def _design_text(d: Any) -> str:
+    if d is None:
+        return "not computed"
+    if d.recommended is None:
+        return "no ratio of k_R in the scanned range keeps every mode clear of every active line"
+    lo, hi = d.recommended
+    return f"ratios {lo:.3f}–{hi:.3f} of the nominal k_R (suggested {d.suggested:.3f})"
+
+
+def whole_range_bullets(rep: ResonanceReproduction) -> list[str]:
+    """The whole-range findings as sentences, every number computed from this run's parameters."""
+    w = rep.whole_range
+    v_max = w.speed_max * 3.6
+    study = STUDY["top_speed_kmh"]
+    label = w.line.label
+    out = []
+    nominal = w.crossings_kmh.get(1.0, [])
+    for q in sorted(w.crossings_kmh):
+        if q >= 1.0:
+            continue
+        beyond = w.first_beyond_study(q)
+        if beyond is None or w.crossings_study_kmh.get(q):
+            continue
+        nom = f" instead of {', '.join(f'{v:.1f}' for v in nominal)} km/h at the nominal stiffness" if nominal else ""
+        out.append(
+            f"With k_R at {q:.0%} of nominal, {label} crosses the {w.mode}th eigenfrequency at **{beyond:.1f} km/h**"
+            f"{nom}: the study's run ends at {study:g} km/h, so its \"removed at {q:.0%}\" holds only up to "
+            f"{study:g} km/h; over 0–{v_max:.0f} km/h the drive passes that resonance {beyond - study:.1f} km/h "
+            "above the end of the study's run."
+        )
+    mesh = w.mesh_crossings()
+    if mesh:
+        items = ", ".join(f"{r.line.label} × mode {r.mode} ({r.frequency_hz:.0f} Hz, {r.element}) at "
+                          f"{r.speed * 3.6:.1f} km/h" for r in mesh if r.speed * 3.6 >= study * 0.9)
+        z = rep.params.drivetrain.gear_mesh
+        teeth = f"{z.teeth_pinion}/{z.teeth_gear}" if z is not None else "?"
+        out.append(f"Gear mesh ({teeth} teeth), crossings from {0.9 * study:.0f} km/h up: {items}.")
+    band = [r for r in w.campbell.resonances if study - 3.0 <= r.speed * 3.6 <= study + 10.0 and r.mode >= 4]
+    if band:
+        out.append(
+            f"Between {study - 3:.0f} and {study + 10:.0f} km/h the diagram collects "
+            + ", ".join(f"{r.line.label} ({r.line.kind}) × mode {r.mode} at {r.speed * 3.6:.1f}" for r in band)
+            + " km/h: inverter, harmonic and mesh excitations in one band just above the study's top speed."
+        )
+    out.append(
+        f"The stiffness design tool (`raildrive design stiffness --element k_R`, lines active from "
+        f"{w.design_whole.min_excitation:g} N·m in the motor torque, measured at the study's speeds and at "
+        f"{', '.join(f'{h.speed * 3.6:.0f}' for h in w.harmonics) or 'no further'} km/h) recommends for "
+        f"0–{study:g} km/h: {_design_text(w.design_study)}; for 0–{v_max:.0f} km/h: "
+        f"**{_design_text(w.design_whole)}**. (The mesh lines are in the diagram but not in the tool's line "
+        "set: their excitation, the transmission error, is not in the motor torque the tool measures.)"
+        if w.design_whole is not None
+        else "The stiffness design over the whole range was not computed."
+    )
+    return out
+
+
+def _whole_range(doc: Markdown, rep: ResonanceReproduction) -> None:
+    w = rep.whole_range
+    doc.heading(f"Over the whole speed range (0–{w.speed_max * 3.6:.0f} km/h)", 2)
+    doc.paragraph(
+        "The study's acceleration, and with it the stiffness study above, ends at 86 km/h. The vehicle runs to "
+        f"{w.speed_max * 3.6:.0f} km/h (`vehicle.max_speed`). From this run's parameters: the Campbell diagram "
+        "over the whole range with every line family (`raildrive campbell --json`), where the exciting line "
+        "crosses the mode at each stiffness ratio, and the design tool's recommendation."
+    )
+    doc.bullets(whole_range_bullets(rep))
+    rows = []
+    for q in sorted(w.crossings_kmh):
+        rows.append([f"{q:.0%}", ", ".join(f"{v:.1f}" for v in w.crossings_study_kmh.get(q, [])) or "none",
+                     ", ".join(f"{v:.1f}" for v in w.crossings_kmh[q]) or "none"])
+    doc.table(["k_R ratio", f"{w.line.label} × f{w.mode}, 0–86 km/h [km/h]",
+               f"0–{w.speed_max * 3.6:.0f} km/h [km/h]"], rows, "lrr")

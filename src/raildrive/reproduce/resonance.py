@@ -13,7 +13,10 @@ Section 3.1 of the study, Figures 11-17, run, analysed and drawn from the physic
    using the run's own supply frequency ``f_1``.
 4. Harmonic magnitudes of the pinion torque (and, as evidence, of the motor torque and the phase
    current) at 10, 25, 52, 75 and 86 km/h from constant-speed runs (Figure 14).
-5. Not in ``--quick``: a damping sensitivity sweep (k_R ratio x the two damping ratios that set the
+5. The whole speed range (:mod:`raildrive.reproduce.resonance_range`): the Campbell diagram to the vehicle's
+   maximum speed with every line family, where the exciting line crosses the mode at each stiffness ratio
+   over that range, and the stiffness design tool's recommendation for it.
+6. Not in ``--quick``: a damping sensitivity sweep (k_R ratio x the two damping ratios that set the
    5th mode's damping), because whether the 85 % case falls by half depends on it.
 
 Everything is written into ``--out`` (default ``reproduce-resonance``): ``fig11-campbell.png`` ...
@@ -32,7 +35,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from ..analysis.campbell import PWM_KINDS, STUDY_SPEED_MAX, campbell_diagram
+from ..analysis.campbell import PWM_KINDS, STUDY_SPEED_MAX, ExcitationLine, campbell_diagram
 from ..design._study import run_grid_sweep
 from ..design.excitation import FIGURE14_SPEEDS_KMH, default_lines, harmonic_magnitudes
 from ..design.resonance import analyse_resonance, crossing_speeds, quasi_static_estimates
@@ -282,6 +285,18 @@ def reproduce_resonance(
     )
     timing["analysis"] = time.perf_counter() - t0
 
+    from .resonance_range import whole_range
+
+    say(f"whole speed range: Campbell diagram and stiffness design 0-{params.vehicle.max_speed * 3.6:.0f} km/h")
+    t0 = time.perf_counter()
+    whole = (
+        whole_range(params, nominal.line, [c.ratio for c in stiffness], harmonics, MODE, duration=duration,
+                    start=start)
+        if isinstance(nominal.line, ExcitationLine)
+        else None
+    )
+    timing["whole_range"] = time.perf_counter() - t0
+
     from ..analysis.modal import modal_analysis
     from ..design.metrics import result_params
 
@@ -304,6 +319,7 @@ def reproduce_resonance(
         shipped_set=shipped_set(params),
         zeta_5=float(modal_analysis(params).damping_ratio[MODE - 1]),
         trailing_mass=float(result_params(nominal_result).vehicle.trailing_mass),
+        whole_range=whole,
     )
     if figures:
         from ..plotting.resonance import plot_all

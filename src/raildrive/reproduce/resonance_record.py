@@ -104,6 +104,7 @@ class ResonanceReproduction:
     shipped_set: str | None = None
     zeta_5: float = float("nan")
     trailing_mass: float = float("nan")
+    whole_range: Any = None  # raildrive.reproduce.resonance_range.WholeRange
 
     def case(self, ratio: float) -> StiffnessCase | None:
         """The stiffness case of a ratio (None if not simulated)."""
@@ -208,6 +209,7 @@ class ResonanceReproduction:
                 }
                 for c in self.damping
             ],
+            "whole_range": None if self.whole_range is None else self.whole_range.to_json(),
             "quick": self.quick,
             "out_dir": str(self.out_dir),
             "report": str(self.report) if self.report else None,
