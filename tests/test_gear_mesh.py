@@ -185,3 +185,47 @@ def test_the_resonance_finder_names_the_mesh_line(default):
     # at full torque (about 0.3 %, so 0.3 km/h earlier), and the response of a sweep lags the crossing a little
     assert res.speed * 3.6 == pytest.approx(cross.speed * 3.6, abs=1.0)
     assert res.line_frequency_hz == pytest.approx(res.eigenfrequency_hz, rel=0.01)
+
+
+# -- parameters with evidence ---------------------------------------------------------------------
+
+
+def test_iso6336_chain_of_the_default_pair():
+    """m_n 9 mm, beta 18°, z 20/86, b 130 mm, eps_alpha 1.58, r_b1 88.4 mm: c' = 13.47, c_gamma_alpha = 19.32
+    N/(mm·µm) (steel gears: 12-15 and 17-21), k_t = 1.96e7 N·m/rad at the pinion (the default set's 2.2e7 is
+    11 % stiffer); the load per width at 8 kN·m (650 N/mm) is above 100 N/mm: no reduction."""
+    from raildrive.models.gear_mesh import iso6336_mesh_stiffness, iso6336_single_stiffness, torsional_mesh_stiffness
+
+    beta = math.radians(18.0)
+    c1 = iso6336_single_stiffness(20, 86, beta, load_per_width=2 * 8000 / 0.1893 / 130)
+    assert c1 == pytest.approx(13.47, rel=5e-3)
+    cg = iso6336_mesh_stiffness(c1, 1.58)
+    assert cg == pytest.approx(19.32, rel=5e-3)
+    assert torsional_mesh_stiffness(cg, 0.130, R_B1) == pytest.approx(1.96e7, rel=5e-3)
+    # a light load (50 N/mm) softens the tooth by (0.5)^0.25
+    assert iso6336_single_stiffness(20, 86, beta, load_per_width=50.0) == pytest.approx(c1 * 0.5**0.25, rel=1e-12)
+
+
+def _contact_length_variation(eps_a, eps_b, n=200_000):
+    """Independent: total length of the contact lines on the base plane over one base pitch, in units of b.
+    Each tooth's contact line spans [t + k, t + k + eps_b] along the path (in base pitches), cut to the
+    field of action [0, eps_a]."""
+    t = np.arange(n) / n
+    total = np.zeros(n)
+    for k in range(-8, 8):
+        lo = np.maximum(t + k, 0.0)
+        if eps_b > 0:
+            total += np.clip(np.minimum(t + k + eps_b, eps_a) - lo, 0.0, None) / eps_b
+        else:
+            total += ((t + k >= 0.0) & (t + k < eps_a)).astype(float)
+    return (total.max() - total.min()) / total.mean()
+
+
+@pytest.mark.parametrize("eps_a, eps_b, want", [(1.6, 0.0, 0.625), (1.6, 1.3, 0.1442), (1.6, 1.0, 0.0),
+                                                (1.58, 1.42, 0.1872)])
+def test_stiffness_variation_from_the_contact_lines(eps_a, eps_b, want):
+    from raildrive.models.gear_mesh import contact_line_variation
+
+    assert contact_line_variation(eps_a, eps_b) == pytest.approx(want, abs=1e-4)
+    assert contact_line_variation(eps_a, eps_b) == pytest.approx(_contact_length_variation(eps_a, eps_b),
+                                                                 abs=1e-3)

@@ -276,3 +276,17 @@ def test_full_run_stiffness_and_damping_studies(tmp_path):
     for s in d["stiffness_study"]:
         # 10 %: the single-mode estimate (see test_amplitudes_follow_the_single_mode_quasi_static_response)
         assert s["envelope_nm"] == pytest.approx(s["quasi_static_nm"], rel=0.10)
+
+
+def test_whole_range_findings_in_summary_and_report(run):
+    """The run's own Campbell diagram to 200 km/h: the 85 % drive meets f_PWM - 3f1 at 92 km/h; the design tool's
+    recommendation for 0-200 km/h is stated beside the one for 0-86 km/h."""
+    out, d = run
+    w = d["whole_range"]
+    assert w["speed_max_kmh"] == pytest.approx(200.0) and w["line"] == "f_PWM-3f1"
+    assert w["crossings_study_kmh"]["0.85"] == [] and w["crossings_kmh"]["0.85"] == [pytest.approx(92.0, abs=0.05)]
+    assert w["design_whole_range"]["speed_range_kmh"] == [0.0, pytest.approx(200.0)]
+    assert w["design_study_range"]["speed_range_kmh"] == [0.0, pytest.approx(86.0)]
+    text = (out / "report.md").read_text()
+    assert "## Over the whole speed range (0–200 km/h)" in text
+    assert "crosses the 5th eigenfrequency at **92.0 km/h**" in text and "for 0–200 km/h:" in text

@@ -149,3 +149,45 @@ def mesh_potential(delta, theta, k, pd, d, g0):
     if u > -play:
         return 0.0
     return 0.5 * kk * (u + play) * (u + play)
+
+
+# -- parameters with evidence (off-line) ------------------------------------------------------------
+
+
+def iso6336_single_stiffness(z1: int, z2: int, helix_angle: float, C_M: float = 0.8, C_R: float = 1.0,
+                             C_B: float = 1.0, load_per_width: float | None = None) -> float:
+    """Single-pair tooth stiffness ``c'`` (N/(mm·µm)) of ISO 6336-1:2019 method B, unshifted teeth (x = 0).
+
+    ``z_n = z / cos³ beta``, ``q' = 0.04723 + 0.15551/z_n1 + 0.25791/z_n2``, ``c'_th = 1/q'``,
+    ``c' = c'_th C_M C_R C_B cos beta``, times ``(F_t K_A / b / 100)^0.25`` if the load per width
+    ``load_per_width`` (N/mm) is below 100 N/mm.
+    """
+    cb3 = math.cos(helix_angle) ** 3
+    zn1, zn2 = z1 / cb3, z2 / cb3
+    q = 0.04723 + 0.15551 / zn1 + 0.25791 / zn2
+    c = (1.0 / q) * C_M * C_R * C_B * math.cos(helix_angle)
+    if load_per_width is not None and load_per_width < 100.0:
+        c *= (load_per_width / 100.0) ** 0.25
+    return c
+
+
+def iso6336_mesh_stiffness(c_single: float, contact_ratio: float) -> float:
+    """Mean mesh stiffness ``c_gamma_alpha = c' (0.75 eps_alpha + 0.25)`` (N/(mm·µm)), ISO 6336-1 method B."""
+    return c_single * (0.75 * contact_ratio + 0.25)
+
+
+def torsional_mesh_stiffness(c_gamma: float, face_width: float, base_radius: float) -> float:
+    """Torsional mesh stiffness at the pinion ``k_t = c_gamma b r_b1²`` (N·m/rad), ``c_gamma`` in N/(mm·µm),
+    ``b`` and ``r_b1`` in m (1 N/(mm·µm) = 1e9 N/m²)."""
+    return c_gamma * 1e9 * face_width * base_radius**2
+
+
+def contact_line_variation(eps_alpha: float, eps_beta: float) -> float:
+    """Peak-to-peak variation of the total contact-line length over a mesh cycle relative to its mean,
+    ``[min(f_a, f_b) - max(0, f_a + f_b - 1)] / (eps_alpha eps_beta)`` with the fractional parts ``f_a``,
+    ``f_b`` of the transverse and overlap contact ratios; ``1/eps_alpha`` for spur gears (eps_beta = 0)."""
+    f_a = eps_alpha - math.floor(eps_alpha)
+    if eps_beta <= 0.0:  # spur: one tooth pair more or less, b out of eps_alpha b
+        return 1.0 / eps_alpha if f_a > 0.0 else 0.0
+    f_b = eps_beta - math.floor(eps_beta)
+    return (min(f_a, f_b) - max(0.0, f_a + f_b - 1.0)) / (eps_alpha * eps_beta)
