@@ -690,6 +690,14 @@ def whole_range_bullets(rep: ResonanceReproduction) -> list[str]:
         f"0–{study:g} km/h: {_design_text(w.design_study)}; for 0–{v_max:.0f} km/h: "
         f"**{_design_text(w.design_whole)}**. (The mesh lines are in the diagram but not in the tool's line "
         "set: their excitation, the transmission error, is not in the motor torque the tool measures.)"
+        + (
+            " Conflicts at the nominal stiffness over the whole range: "
+            + "; ".join(f"mode {c.mode} ({c.frequency_hz:.0f} Hz) and {c.line.label} at {c.speed * 3.6:.1f} km/h"
+                        for c in w.design_whole.nominal_conflicts)
+            + "."
+            if w.design_whole.nominal_conflicts
+            else ""
+        )
         if w.design_whole is not None
         else "The stiffness design over the whole range was not computed."
     )
