@@ -8,6 +8,11 @@ array's count atomically each time a function reads it from a bundle, which took
 never hands an array back to Python, so the counts are pure overhead: the caller's Python objects own every array
 for the whole call. Without reference counting numba refuses to compile anything that needs it (an allocation,
 an array returned), so a function that does must use plain ``numba.njit`` instead; numba says so at compile time.
+
+``error_model="numpy"``: a division by zero gives ``inf``/``nan`` as in numpy instead of raising, so numba emits
+no zero test and exception path around every division of the loop. A non-finite value then reaches the state and
+the per-step state check stops the run with the time and the state where it went wrong, which is what the kernel
+does for every other divergence.
 """
 
 from __future__ import annotations
@@ -16,6 +21,6 @@ from numba import njit
 
 
 def loop_njit(func=None, **options):
-    """``numba.njit(cache=True, nogil=True, _nrt=False, **options)``, as a decorator with or without arguments."""
-    jit = njit(cache=True, nogil=True, _nrt=False, **options)
+    """``numba.njit(cache=True, nogil=True, _nrt=False, error_model="numpy", **options)``, with or without arguments."""
+    jit = njit(cache=True, nogil=True, _nrt=False, error_model="numpy", **options)
     return jit if func is None else jit(func)

@@ -14,12 +14,15 @@ import os
 from pathlib import Path
 
 _COMPILED_PACKAGES = ("models", "control", "simulation")
-
+_COMPILED_MODULES = ("_jit.py",)  # the compile options of the time loop
 
 def source_hash() -> str:
-    """Short hash of the sources of the compiled packages."""
+    """Short hash of the sources of the compiled packages and of the time loop's compile options."""
     root = Path(__file__).parent
     h = hashlib.sha1()
+    for name in _COMPILED_MODULES:
+        h.update(name.encode())
+        h.update((root / name).read_bytes())
     for pkg in _COMPILED_PACKAGES:
         for path in sorted((root / pkg).glob("*.py")):
             h.update(path.name.encode())

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from datetime import UTC, datetime
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from .. import __version__
 from ..control import layout as cl
@@ -198,7 +199,10 @@ def simulate(params: DriveParams, scenario: Scenario, *, progress: Callable[[flo
             else:
                 coeffs.append(None)
     ki = assemble(params, scenario, coeffs)
-    out, fast, status, control, ops, wall, load_s = _run(ki, progress, chunk_s)
+    # the exponential operators are products and exponentials of matrices of a few tens of rows: BLAS threads only
+    # cost there (scipy's expm of a 27 x 27 matrix: 0.3 ms on one thread, 15 ms on two of a busy 2-core machine)
+    with threadpool_limits(limits=1, user_api="blas"):
+        out, fast, status, control, ops, wall, load_s = _run(ki, progress, chunk_s)
     st = status.st
     n_out = int(st[sl.ST_N_OUT])
     simulated = min(scenario.duration, float(status.sf[sl.SF_T]))
