@@ -1,6 +1,6 @@
 """The run commands of the command line: ``raildrive run``, ``scenarios``, ``export`` of a run, ``bench``.
 
-Contracts (DESIGN.md): ``--json`` prints one JSON object on stdout and nothing else there; bad input
+Contracts (docs/architecture.md): ``--json`` prints one JSON object on stdout and nothing else there; bad input
 exits with 2 and one message naming the file and the key; a failure inside a run exits with 1; no
 traceback in either case; an interrupted run leaves no (half-written) result file.
 """

@@ -44,7 +44,7 @@ class VectorControl(ParamModel):
 
 
 class AntiSlip(ParamModel):
-    """Standard anti-slip protection (PHYSICS.md §4.4, VEHICLE.md §5.1): slip velocity and acceleration.
+    """Standard anti-slip protection (docs/theory/antislip.md): slip velocity and acceleration.
 
     It runs at every sample of the vector control. The wheel circumferential speed is taken from
     the rotor speed (``omega_R r / i``, the drive measures its rotor, as in the study); the reference
