@@ -264,3 +264,62 @@ def test_the_shipped_locomotive_adhesion_loss_self_excites_the_leading_axle_only
     assert first[0] is not None and first[1:] == [None, None, None]
     # the unloading is the body's: the leading axle carries less than its static share, the last one more
     assert np.mean(r["Q_W1_1"]) < 0.92 * 108118.0 < 1.08 * 108118.0 < np.mean(r["Q_W1_4"])
+
+
+TORQUE_COMP = 6000.0  # N·m per drive
+
+
+@pytest.fixture(scope="module")
+def full_torque_runs(params):
+    """Steady running on the body at 6 kN·m per drive (the adhesion-loss conditions on dry rail, the train 3/4 as
+    heavy), without and with axle-load compensation. Below the torque limit of 8 kN·m, so that the compensation
+    can raise the set-points of the loaded axles as well as lower those of the unloaded ones."""
+    runs = {}
+    for comp in (False, True):
+        runs[comp] = simulate(params, load_scenario("locomotive-adhesion-loss", {
+            "duration": 3.0, "outputs.rate": 1450.0, "events": [], "torque_request": TORQUE_COMP,
+            "parameters": {"locomotive.trailing_mass": 1500000.0, "locomotive.axle_load_compensation": comp}}))
+    return runs
+
+
+def test_axle_load_compensation_equalises_the_used_adhesion_as_the_steady_solve_predicts(params, full_torque_runs):
+    # Independent reference: the body's static solve (analysis.vehicle) for the gains g_j and the loads, and the
+    # control law's steady set-points T_j = T* 4 Q_0,j (1 + g_j F) / sum_k Q_0,k (1 + g_k F), F = 4 i T* / r.
+    from raildrive.analysis.vehicle import compensation, load_transfer
+    from raildrive.models.body import body_model
+
+    model = body_model(params)
+    comp = compensation(model)
+    gear, radius = params.drivetrain.gear_ratio, params.vehicle.wheel_radius
+    q_pred = comp.static_axle_loads * (1.0 + comp.gain * 4 * TORQUE_COMP * gear / radius)
+    steady = {}
+    for c, r in full_torque_runs.items():
+        late = r.time > 2.0
+        f = np.array([np.mean(r[f"T_W1_{a}"][late] + r[f"T_W2_{a}"][late]) for a in AXLES])
+        q = np.array([np.mean(r[f"Q_W1_{a}"][late] + r[f"Q_W2_{a}"][late]) for a in AXLES])
+        m_ref = np.array([np.mean(r[f"M_ref_{a}"][late]) for a in AXLES])
+        accel = np.polyfit(r.time[late], r["v"][late], 1)[0]
+        steady[c] = (f, q, m_ref, accel)
+    f_on, q_on, m_on, a_on = steady[True]
+    # the set-points are the control law's, with the actual effort of the other drives' commands
+    np.testing.assert_allclose(m_on, TORQUE_COMP * 4 * q_pred / q_pred.sum(), rtol=1e-9)
+    # the axle loads are the static solve's under the efforts the wheels transmit, to 0.3 %: the steady solve
+    # leaves out the moments of the running resistance and the drag at their heights, which the run has (the same
+    # 0.1-0.24 % without compensation)
+    lt = load_transfer(model, float(f_on.sum()), acceleration=a_on, axle_efforts=f_on)
+    np.testing.assert_allclose(q_on, lt.axle_loads, rtol=3e-3)
+    use_on = f_on / q_on / (f_on.sum() / q_on.sum()) - 1.0
+    f_off, q_off, m_off, _ = steady[False]
+    use_off = f_off / q_off / (f_off.sum() / q_off.sum()) - 1.0
+    # docs/theory/vehicle.md: without compensation axle 1 uses 11.6 % more than the mean at 220 kN, axle 4 9.4 %
+    # less (here 162 kN: about 3/4 of that); with it the remainder is second order in F (±0.3 % at 220 kN)
+    assert use_off[0] > 0.06 and use_off[3] < -0.045
+    assert np.max(np.abs(use_on)) < 0.005
+    # the total tractive effort is kept
+    np.testing.assert_allclose(m_off, TORQUE_COMP, rtol=1e-12)
+    assert math.isclose(f_on.sum(), f_off.sum(), rel_tol=1e-3)
+
+
+def test_axle_load_compensation_needs_the_body():
+    with pytest.raises(ParameterError, match="axle_load_compensation needs the body"):
+        load_params(overrides=["locomotive.axle_load_compensation=true", "locomotive.vehicle_model=rigid"])

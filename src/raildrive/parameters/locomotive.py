@@ -92,6 +92,13 @@ class Locomotive(ParamModel):
         "'body' if a body is given, else 'rigid'",
     )
     reference: ReferenceSpeed = ReferenceSpeed()
+    axle_load_compensation: bool = Field(
+        False,
+        strict=True,
+        description="scale each axle's torque set-point with its load predicted from the actual tractive effort "
+        "(F_j* = F* Q_0,j (1 + g_j F_act) / sum_k Q_0,k (1 + g_k F_act), the gains g_j of the body's steady load "
+        "transfer), so that every axle uses the same share of its load's adhesion; needs the body",
+    )
     body: Body | None = Field(
         None, description="side-view model of car body, bogies and wheelsets (4 axles); none: one rigid vehicle mass"
     )
@@ -150,6 +157,9 @@ class Locomotive(ParamModel):
             self._check_body(self.body)
         elif self.vehicle_model == "body":
             raise ValueError("vehicle_model 'body' needs a [locomotive.body] section")
+        if self.axle_load_compensation and (self.body is None or self.vehicle_model in ("rigid", "shares")):
+            raise ValueError("axle_load_compensation needs the body model ([locomotive.body], vehicle_model 'body'): "
+                             "its gains come from the body's load transfer")
         return self
 
     def _check_body(self, body: Body) -> None:

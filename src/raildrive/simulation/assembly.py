@@ -386,6 +386,13 @@ def assemble(params: DriveParams, scenario: Scenario,
     if body_model is not None:
         aero = params.locomotive.body.aerodynamics
         pg[sl.PG_AERO] = 0.5 * aero.air_density * aero.drag_area
+    if body_model is not None and params.locomotive.axle_load_compensation:
+        from ..analysis.vehicle import compensation
+
+        comp = compensation(body_model)  # drive d is axle d + 1 (1 leading)
+        pd[:, sl.PD_COMP_Q0] = comp.static_axle_loads
+        pd[:, sl.PD_COMP_G] = comp.gain
+        ig[sl.IG_COMP] = 1
     if body_model is not None:
         ig[sl.IG_NQ] = body_model.n_dof
         ig[sl.IG_BODY_COL] = layout.body_col

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 from .._jit import loop_njit
-from ..control.layout import C_GEAR, C_MOD, C_RADIUS, CG_T, CG_VREF, S_OMEGA1, S_T_REQ, S_THETA
+from ..control.layout import C_GEAR, C_MOD, C_RADIUS, CG_T, CG_VREF, S_M_CMD, S_OMEGA1, S_T_REQ, S_THETA
 from ..control.protection import wheelset_reference
 from ..control.vector import control_step
 from ..models.adhesion import creep_slope_row
@@ -32,6 +32,7 @@ from .layout import (
     ID_ROTOR,
     ID_V,
     IG_AVERAGED,
+    IG_COMP,
     IG_D,
     IG_IV,
     IG_MODE,
@@ -44,6 +45,8 @@ from .layout import (
     OF_H_REQ,
     PD_BENCH_U,
     PD_BENCH_W,
+    PD_COMP_G,
+    PD_COMP_Q0,
     PD_DEAD,
     PD_HALF_UDC,
     PD_PHASE,
@@ -145,6 +148,24 @@ def _operators_fit(t_k, Ts, y, P, S, W, O):
 
 
 @loop_njit
+def axle_load_share(d, P, C):
+    """Axle-load compensation: drive ``d``'s share of the locomotive's torque request, relative to an equal share.
+
+    ``D Q_0,d (1 + g_d F_act) / sum_k Q_0,k (1 + g_k F_act)`` with ``F_act = sum_k i_k T_k / r_k`` the actual
+    tractive effort from every drive's latest torque command (docs/theory/vehicle.md, "Axle-load compensation").
+    """
+    D = P.ig[IG_D]
+    pd, pc, cs = P.pd, C.pc, C.cs
+    f_act = 0.0
+    for k in range(D):
+        f_act += cs[k, S_M_CMD] * pc[k, C_GEAR] / pc[k, C_RADIUS]
+    total = 0.0
+    for k in range(D):
+        total += pd[k, PD_COMP_Q0] * (1.0 + pd[k, PD_COMP_G] * f_act)
+    return D * pd[d, PD_COMP_Q0] * (1.0 + pd[d, PD_COMP_G] * f_act) / total
+
+
+@loop_njit
 def _control_sample(d, t_k, y, P, C, E, W):
     """Drive ``d``'s control sample at ``t_k``: measure, compute, and lay out its coming half period."""
     ig, idr, pd = P.ig, P.idr, P.pd
@@ -164,6 +185,8 @@ def _control_sample(d, t_k, y, P, C, E, W):
                  int(pc[C_MOD]), m_next)
     else:
         cs[S_T_REQ] = step_request(t_k, E.tq_t[d], E.tq_v[d], E.tq_n[d])
+        if ig[IG_COMP] > 0:
+            cs[S_T_REQ] *= axle_load_share(d, P, C)
         # the drive measures its DC-link voltage (with the ripple of an AC locomotive's 4QC)
         udc = 2.0 * pd[d, PD_HALF_UDC] * (1.0 + pd[d, PD_RIP_A] * math.sin(pd[d, PD_RIP_W] * t_k))
         # the standard protection compares with the reference across the wheelsets, or measures v itself

@@ -69,8 +69,10 @@ import numpy as np
     PD_BENCH_U,  # bench voltage vector amplitude (V)
     PD_BENCH_W,  # bench supply angular frequency (rad/s)
     PD_GEAR,  # gear ratio (-)
+    PD_COMP_Q0,  # axle-load compensation: the drive's static axle load Q_0,j (N)
+    PD_COMP_G,  # axle-load compensation: its load change per newton of total tractive effort g_j (1/N)
     N_PD,
-) = range(12)
+) = range(14)
 
 # --- per-drive integers idr[d] ------------------------------------------------------------------
 (
@@ -121,8 +123,9 @@ import numpy as np
     IG_V_TRAIN,  # body: state index of the speed the train's resistance is taken at
     IG_ROUTE,  # 1: the run is on a route (curves, friction by position, irregularity)
     IG_ROUTE_COL,  # route: first recorded column of the route's channels
+    IG_COMP,  # 1: axle-load compensation of the torque set-points (locomotive on its body)
     N_IG,
-) = range(16)
+) = range(17)
 
 VEHICLE_SHARES, VEHICLE_RIGID, VEHICLE_BODY = 0, 1, 2
 #: The body's recorder table ``rec`` (int): the output row of the coupler force, the DOFs of theta_b, theta_f1,
