@@ -323,3 +323,18 @@ def test_axle_load_compensation_equalises_the_used_adhesion_as_the_steady_solve_
 def test_axle_load_compensation_needs_the_body():
     with pytest.raises(ParameterError, match="axle_load_compensation needs the body"):
         load_params(overrides=["locomotive.axle_load_compensation=true", "locomotive.vehicle_model=rigid"])
+
+
+def test_the_run_summary_has_per_axle_metrics(full_torque_runs):
+    from raildrive.analysis.summary import metric_unit
+
+    r = full_torque_runs[False]
+    m = r.summary()["metrics"]
+    for a in AXLES:
+        assert m[f"min_Q_W1_{a}"] == float(np.min(r[f"Q_W1_{a}"]))
+        assert m[f"max_abs_M_e_{a}"] == float(np.max(np.abs(r[f"M_e_{a}"])))
+        assert m[f"antislip_active_{a}_first_s"] is None  # dry rail, no slip
+        assert metric_unit(r, f"min_Q_W2_{a}") == r.unit(f"Q_W2_{a}")
+    assert m["max_abs_F_c"] == float(np.max(np.abs(r["F_c"])))
+    # the leading axle is unloaded by the tractive effort, the last one loaded
+    assert m["min_Q_W1_1"] < m["min_Q_W1_4"]

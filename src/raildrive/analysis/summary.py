@@ -60,7 +60,7 @@ def metric_unit(result: Result, key: str) -> str:
     """Readable unit of a metric of :meth:`Result.summary` (``max_abs_torque_k_R`` -> ``N·m``)."""
     if key.endswith("_first_s"):
         return "s"
-    for prefix, suffix in (("max_abs_", ""), ("", "_final")):
+    for prefix, suffix in (("max_abs_", ""), ("min_", ""), ("", "_final")):
         if key.startswith(prefix) and key.endswith(suffix):
             name = key[len(prefix) : len(key) - len(suffix)]
             if name in result:

@@ -60,6 +60,12 @@ COMPRESS_ABOVE = 100_000  # samples; smaller arrays are stored uncompressed (fas
 _COMPRESSION = {"zlib": True, "complevel": 1, "shuffle": True}
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 _FLAG_CHANNELS = ("antislip_active", "oscillation_detected")
+
+
+def _base(name: str) -> str:
+    """A drive channel's name without its axle suffix (``M_e_3`` -> ``M_e``; single-drive names unchanged)."""
+    head, _, tail = name.rpartition("_")
+    return head if head and tail.isdigit() else name
 FAST_SUFFIX = "_fast"  # variable-name suffix of a full-rate channel that is also on ``time``
 
 
@@ -495,9 +501,10 @@ class Result:
             ``simulated_s`` (s), ``wall_s`` (s, None if unknown), ``realtime_factor``
             (simulated / wall time, None if unknown), ``samples``, ``fast_samples`` and
             ``metrics``: ``v_final`` (m/s), ``x_final`` (m), ``max_abs_<channel>`` for every
-            ``torque_*``, ``twist_*`` channel and ``M_e`` (in the channel's unit), and
-            ``<flag>_first_s`` (s, None if never set) for ``antislip_active`` and
-            ``oscillation_detected``.
+            ``torque_*``, ``twist_*`` channel, ``M_e`` and the coupler force ``F_c`` (in the channel's
+            unit), ``min_<channel>`` for every wheel load ``Q_*`` (N), and ``<flag>_first_s`` (s, None
+            if never set) for ``antislip_active`` and ``oscillation_detected``. On a locomotive the drive
+            and wheel channels carry the axle (``M_e_1``, ``Q_W1_2``, ``antislip_active_3_first_s``).
         """
         sim = self.metadata.get("simulated_s")
         wall = self.metadata.get("wall_time_s")
@@ -511,12 +518,18 @@ class Result:
                 metrics[f"{name}_final"] = float(self[name][-1])
         for name, fast in self._variables.values():  # the larger of both bases' peaks
             a = self._fast[name] if fast else self._channels[name]
-            if a.size and (name.startswith(("torque_", "twist_")) or name == "M_e"):
+            if not a.size:
+                continue
+            if name.startswith(("torque_", "twist_")) or _base(name) == "M_e" or name == "F_c":
                 peak = float(np.max(np.abs(a)))
                 key = f"max_abs_{name}"
                 metrics[key] = max(peak, metrics.get(key, peak))
-        for name in _FLAG_CHANNELS:
-            if name in self:
+            elif name.startswith("Q_"):
+                low = float(np.min(a))
+                key = f"min_{name}"
+                metrics[key] = min(low, metrics.get(key, low))
+        for name in self._variables:
+            if _base(name) in _FLAG_CHANNELS:
                 on = np.flatnonzero(self[name] != 0)
                 metrics[f"{name}_first_s"] = float(self.time_of(name)[on[0]]) if on.size else None
         return {
