@@ -80,13 +80,17 @@ class DriveStepper:
         Wheelset speed at t = 0 (m/s); the machine is magnetised for it and the chain turns with it.
     max_step : float
         Largest kernel step (s).
+    torque_start : float, optional
+        ``None`` (default): the torque reference starts from zero and rises at the controller's rate limit, as in a
+        scenario with ``torque_ramped = true``. A value (N·m): the reference starts at this request (within the
+        torque and power limits at ``initial_speed``), as with ``torque_ramped = false``.
     """
 
     def __init__(self, params: DriveParams, inverter: str = "switching", initial_speed: float = 0.0,
-                 max_step: float = 50e-6):
+                 max_step: float = 50e-6, torque_start: float | None = None):
         scenario = Scenario.model_validate({
             "name": "co-simulation", "mode": "constant-speed", "duration": 1e9, "initial_speed": initial_speed,
-            "torque_request": 0.0, "torque_ramped": True,
+            "torque_request": 0.0 if torque_start is None else torque_start, "torque_ramped": torque_start is None,
             "outputs": {"rate": 1e-6},  # nothing is recorded: the outputs come from the state at each point
             "solver": {"inverter": inverter, "max_step": max_step, "averaged_integrator": "rk4",
                        "averaged_max_step": min(max_step, 150e-6)},
