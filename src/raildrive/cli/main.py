@@ -30,6 +30,7 @@ COMMANDS = [
     "design",
     "vehicle",
     "detect",
+    "fmu",
 ]
 
 

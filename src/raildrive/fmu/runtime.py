@@ -173,7 +173,7 @@ class DriveCore:
                                             max_step=h_kernel,
                                             torque_start=None if v["torque_ramped"] else inputs.torque_request)
             self._publish(self.stepper.step(0.0, inputs))
-        except Exception as exc:  # noqa: BLE001 - every failure becomes an FMI error status, never a crash
+        except Exception as exc:  # every failure becomes an FMI error status, never a crash
             return self._fail(exc)
         return True
 
@@ -222,7 +222,7 @@ class DriveCore:
                               "(the FMU cannot go back or skip)")
         try:
             out = self.stepper.step(current_time + step_size - self._t0, self._inputs())
-        except Exception as exc:  # noqa: BLE001 - see initialise
+        except Exception as exc:  # see initialise
             return self._fail(exc)
         self._publish(out)
         self.time = current_time + step_size

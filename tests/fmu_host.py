@@ -1,0 +1,99 @@
+"""A co-simulation host for the FMU tests, run in its own process: ``python fmu_host.py FMU MODE [JSON]``.
+
+Each FMU test runs a host in a subprocess, so that the FMU's embedded-Python wrapper (pythonfmu's C library) and
+its module cache stay out of the test process. The host prints one JSON object on stdout, the last line.
+
+Modes
+-----
+run JSON
+    FMPy's ``simulate_fmu`` with the start values and communication step in JSON; prints the outputs per step.
+refuse
+    Low-level FMPy calls: after three good 1 ms steps, a step 100 times the limit (one instance), a NaN torque
+    request (a second instance); each time the status of that step and of the next one, then terminate and free.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+
+def run(path: str, spec: dict) -> dict:
+    from fmpy import simulate_fmu
+
+    names = ["F_W1", "F_W2", "torque_axle", "M_e", "i_1q", "i_dc", "omega_W1", "omega_W2"]
+    r = simulate_fmu(path, stop_time=spec["stop_time"], output_interval=spec["step"],
+                     start_values=spec["start_values"], output=names)
+    return {"time": r["time"].tolist(), **{n: r[n].tolist() for n in names}}
+
+
+def _instance(path: str, name: str):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    three = md.fmiVersion.startswith("3")
+    cls = FMU3Slave if three else FMU2Slave
+    token = md.instantiationToken if three else md.guid
+    fmu = cls(guid=token, unzipDirectory=extract(path), modelIdentifier=md.coSimulation.modelIdentifier,
+              instanceName=name)
+    fmu.instantiate(loggingOn=True)
+    if three:
+        fmu.enterInitializationMode(startTime=0.0)
+        fmu.setFloat64([vr["v_wheelset"]], [20.0])
+        fmu.setFloat64([vr["torque_request"]], [4000.0])
+    else:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.setReal([vr["v_wheelset"]], [20.0])
+        fmu.setReal([vr["torque_request"]], [4000.0])
+    fmu.exitInitializationMode()
+    set_real = fmu.setFloat64 if three else fmu.setReal
+    get_real = fmu.getFloat64 if three else fmu.getReal
+    h_max = get_real([vr["max_communication_step"]])[0]
+    return fmu, vr, set_real, get_real, h_max
+
+
+def _status(call) -> dict:
+    from fmpy.fmi1 import FMICallException
+
+    try:
+        call()
+    except FMICallException as exc:
+        return {"status": int(exc.status), "message": str(exc)}
+    return {"status": 0}
+
+
+def refuse(path: str) -> dict:
+    out = {}
+    for case in ("long", "nan"):
+        fmu, vr, set_real, get_real, h_max = _instance(path, case)
+        t = 0.0
+        for _ in range(3):
+            fmu.doStep(t, 1e-3)
+            t += 1e-3
+        good = get_real([vr["F_W1"]])[0]
+        if case == "long":
+            first = _status(lambda f=fmu, t=t, h=h_max: f.doStep(t, 100.0 * h))
+        else:
+            set_real([vr["torque_request"]], [math.nan])
+            first = _status(lambda f=fmu, t=t: f.doStep(t, 1e-3))
+            set_real([vr["torque_request"]], [4000.0])
+        after = _status(lambda f=fmu, t=t: f.doStep(t, 1e-3))
+        fmu.terminate()
+        fmu.freeInstance()
+        out[case] = {"F_W1_before": good, "h_max": h_max, "step": first, "next": after}
+    return out
+
+
+if __name__ == "__main__":
+    fmu_path, mode = sys.argv[1], sys.argv[2]
+    if mode == "run":
+        res = run(fmu_path, json.loads(sys.argv[3]))
+    else:
+        res = refuse(fmu_path)
+    sys.stdout.write("\n" + json.dumps(res) + "\n")
+    sys.stdout.flush()

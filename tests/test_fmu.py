@@ -1,0 +1,149 @@
+"""The wheelset drive as an FMU: built by ``raildrive fmu export``, run by FMPy, against ``raildrive run``.
+
+Each FMU runs in a host subprocess (``tests/fmu_host.py``), FMI 2.0 (pythonfmu) and FMI 3.0 (pythonfmu3).
+
+Tolerance of the comparison with the constant-speed scenario. The FMU holds its inputs over each communication
+step (zero-order hold); the scenario's inputs are constant (speed, torque request, wheel loads, friction), so the
+hold is exact and the communication step brings no error of its own. What remains is that each doStep ends the
+kernel's step at the communication point (a cut the scenario run does not make), which changes the integration
+error, not the model: the stepper's test measured 2e-9 relative for this. The outputs are compared at the
+communication points, which lie on the scenario's output grid, to 1e-6 of each signal's peak.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("fmpy")
+
+from raildrive.cli.main import main
+from raildrive.fmu.runtime import DriveCore
+from raildrive.scenarios import load_scenario
+from raildrive.simulation import simulate
+
+HOST = Path(__file__).with_name("fmu_host.py")
+BUILDERS = {2: "pythonfmu", 3: "pythonfmu3"}
+DURATION = 1.0  # s simulated
+STEP = 1e-3  # s, the host's communication step
+
+
+def _host(fmu: Path, *args: str) -> dict:
+    proc = subprocess.run([sys.executable, str(HOST), str(fmu), *args], capture_output=True, text=True,
+                          timeout=600)
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    assert lines, f"the host printed no result (exit {proc.returncode}):\n{proc.stderr[-3000:]}"
+    return json.loads(lines[-1])
+
+
+@pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
+def fmu(request, tmp_path_factory):
+    pytest.importorskip(BUILDERS[request.param])
+    path = tmp_path_factory.mktemp(f"fmi{request.param}") / "drive.fmu"
+    assert main(["fmu", "export", str(path), "--fmi", str(request.param)]) == 0
+    return request.param, path
+
+
+def test_fmu_is_valid(fmu):
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+
+    version, path = fmu
+    assert validate_fmu(str(path)) == []
+    md = read_model_description(str(path))
+    assert md.fmiVersion.startswith(str(version))
+    var = {v.name: v for v in md.modelVariables}
+    for name, unit in (("torque_request", "N.m"), ("v_wheelset", "m/s"), ("Q_W1", "N"), ("F_W1", "N"),
+                       ("omega_W2", "rad/s"), ("torque_axle", "N.m"), ("M_e", "N.m"), ("i_1q", "A"),
+                       ("i_dc", "A"), ("max_communication_step", "s")):
+        assert var[name].unit == unit, name
+    assert {v.name for v in md.modelVariables if v.causality == "output"} == {
+        "F_W1", "F_W2", "omega_W1", "omega_W2", "torque_axle", "M_e", "i_1q", "i_dc"}
+    assert {"condition_W1", "condition_W2"} <= {v.name for v in md.modelVariables if v.causality == "input"}
+
+
+@pytest.fixture(scope="module")
+def scenario_run(params):
+    scenario = load_scenario("constant-speed", {"outputs.start": 0.0, "duration": DURATION})
+    return scenario, simulate(params, scenario)
+
+
+def test_fmu_runs_the_constant_speed_scenario(fmu, scenario_run, params):
+    _, path = fmu
+    scenario, r = scenario_run
+    start = {"v_wheelset": scenario.initial_speed, "torque_request": scenario.torque_request,
+             "torque_ramped": scenario.torque_ramped}
+    for w in params.drivetrain.wheels:
+        start[f"Q_{w}"] = params.contact.wheels[w].wheel_load
+        start[f"condition_{w}"] = list(params.contact.conditions).index(params.contact.wheels[w].condition)
+    got = _host(path, "run", json.dumps({"stop_time": DURATION, "step": STEP, "start_values": start}))
+    t = np.array(got["time"])
+    assert t.size == round(DURATION / STEP) + 1
+    idx = np.searchsorted(r.time, t - 1e-12)
+    np.testing.assert_allclose(r.time[idx], t, atol=1e-9)  # the communication points are output samples
+    for mine, theirs in (("F_W1", "T_W1"), ("F_W2", "T_W2"), ("torque_axle", "torque_k_A"), ("M_e", "M_e"),
+                         ("omega_W1", "omega_W1")):
+        ref = np.asarray(r[theirs])[idx]
+        np.testing.assert_allclose(got[mine], ref, rtol=0, atol=1e-6 * np.max(np.abs(ref)), err_msg=mine)
+    # a run that reached traction: the creep forces carry the torque request through the gear
+    assert got["F_W1"][-1] + got["F_W2"][-1] > 0.5 * scenario.torque_request * params.drivetrain.gear_ratio / (
+        params.vehicle.wheel_radius)
+
+
+def test_fmu_refuses_long_steps_and_nan_with_an_error_status(fmu):
+    version, path = fmu
+    res = _host(path, "refuse")
+    refused = 2 if version == 2 else 3  # fmi2Discard: pythonfmu's only non-fatal refusal; fmi3Error
+    for case in ("long", "nan"):
+        r = res[case]
+        assert math.isfinite(r["F_W1_before"]) and r["F_W1_before"] != 0.0, case  # the good steps ran
+        assert r["step"]["status"] == refused, (case, r["step"])
+        assert r["next"]["status"] == refused, (case, r["next"])  # the instance stays refused after an error
+
+
+def test_max_communication_step_is_a_tenth_of_the_wheel_mode_period(params, tmp_path):
+    from raildrive.analysis.modal import modal_analysis
+    from raildrive.fmu.export import default_max_communication_step, wheel_mode_frequency
+
+    m = modal_analysis(params, "wheelset")
+    # the wheels take part in modes 2 and 3 (35.7 and 75.9 Hz), not in the gear-side modes above them
+    f = wheel_mode_frequency(params)
+    assert f == pytest.approx(m.frequency_hz[2])
+    assert default_max_communication_step(params) == pytest.approx(0.1 / m.frequency_hz[2])
+
+
+def test_core_refuses_bad_parameters_and_inputs(params):
+    core = DriveCore()
+    core.set("condition_W1", 7)
+    assert not core.initialise() and "condition_W1" in core.error
+    core = DriveCore()
+    core.set("parameter_set", "no-such-set")
+    assert not core.initialise() and "no-such-set" in core.error
+    core = DriveCore()
+    core.set("max_communication_step", -1.0)
+    assert not core.initialise() and "max_communication_step" in core.error
+    core = DriveCore()
+    assert not core.do_step(0.0, 1e-3) and "initialisation" in core.error
+
+
+def test_core_refuses_a_jump_in_time(params):
+    core = DriveCore()
+    core.set("v_wheelset", 20.0)
+    assert core.initialise()
+    core.setup(0.0)
+    assert core.do_step(0.0, 1e-3)
+    assert not core.do_step(0.5e-3, 1e-3) and "last communication point" in core.error
+    assert not core.do_step(1e-3, 1e-3) and "earlier error" in core.error
+
+
+def test_cli_fmu_export_bad_input_exits_2(tmp_path, capsys):
+    assert main(["fmu", "export", str(tmp_path / "x.zip")]) == 2
+    assert ".fmu" in capsys.readouterr().err
+    assert main(["fmu", "export", str(tmp_path / "x.fmu"), "--params", "nope"]) == 2
+    assert not (tmp_path / "x.fmu").exists()
