@@ -77,3 +77,15 @@ def test_stepper_rejects_going_back_in_time(params):
     st.step(2e-3, inp)
     with pytest.raises(InputError, match="not before"):
         st.step(1e-3, inp)
+
+
+def test_stepper_torque_start_is_the_unramped_scenario(params):
+    # torque_start: the reference starts at the request, as a scenario with torque_ramped = false
+    r = simulate(params, load_scenario("constant-speed", {"outputs.start": 0.0, "duration": 0.1}))
+    st = DriveStepper(params, initial_speed=V, torque_start=8000.0)
+    inp = StepInputs(8000.0, V, (106650.0, 106650.0), ("dry", "dry"))
+    outs = [st.step(k * 1e-3, inp) for k in range(101)]
+    f = np.array([o["torque_axle"] for o in outs[10::10]])
+    ref = r["torque_k_A"][100::100][: f.size]
+    assert f.size == ref.size == 10
+    np.testing.assert_allclose(f, ref, rtol=0, atol=1e-6 * np.max(np.abs(ref)))
