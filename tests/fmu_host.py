@@ -10,6 +10,8 @@ run JSON
 refuse
     Low-level FMPy calls: after three good 1 ms steps, a step 100 times the limit (one instance), a NaN torque
     request (a second instance); each time the status of that step and of the next one, then terminate and free.
+multi
+    Four instances at once at different speeds; prints each one's wheel speed.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ def run(path: str, spec: dict) -> dict:
     return {"time": r["time"].tolist(), **{n: r[n].tolist() for n in names}}
 
 
-def _instance(path: str, name: str):
+def _instance(path: str, name: str, speed: float = 20.0):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
     from fmpy.fmi3 import FMU3Slave
@@ -43,12 +45,12 @@ def _instance(path: str, name: str):
     fmu.instantiate(loggingOn=True)
     if three:
         fmu.enterInitializationMode(startTime=0.0)
-        fmu.setFloat64([vr["v_wheelset"]], [20.0])
+        fmu.setFloat64([vr["v_wheelset"]], [speed])
         fmu.setFloat64([vr["torque_request"]], [4000.0])
     else:
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
-        fmu.setReal([vr["v_wheelset"]], [20.0])
+        fmu.setReal([vr["v_wheelset"]], [speed])
         fmu.setReal([vr["torque_request"]], [4000.0])
     fmu.exitInitializationMode()
     set_real = fmu.setFloat64 if three else fmu.setReal
@@ -89,10 +91,31 @@ def refuse(path: str) -> dict:
     return out
 
 
+def multi(path: str) -> dict:
+    """Four instances at once (the four wheelsets of a Bo'Bo'), each at its own speed, stepped in turn."""
+    speeds = (20.0, 10.0, 15.0, 5.0)
+    inst = []
+    for k, v in enumerate(speeds):
+        fmu, vr, _, get_real, _ = _instance(path, f"axle{k + 1}", speed=v)
+        inst.append((fmu, vr, get_real))
+    t = 0.0
+    for _ in range(50):
+        for fmu, _, _ in inst:
+            fmu.doStep(t, 1e-3)
+        t += 1e-3
+    omega = [get_real([vr["omega_W1"]])[0] for _, vr, get_real in inst]
+    for fmu, _, _ in inst:
+        fmu.terminate()
+        fmu.freeInstance()
+    return {"speeds": list(speeds), "omega_W1": omega}
+
+
 if __name__ == "__main__":
     fmu_path, mode = sys.argv[1], sys.argv[2]
     if mode == "run":
         res = run(fmu_path, json.loads(sys.argv[3]))
+    elif mode == "multi":
+        res = multi(fmu_path)
     else:
         res = refuse(fmu_path)
     sys.stdout.write("\n" + json.dumps(res) + "\n")

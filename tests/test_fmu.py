@@ -107,6 +107,15 @@ def test_fmu_refuses_long_steps_and_nan_with_an_error_status(fmu):
         assert r["next"]["status"] == refused, (case, r["next"])  # the instance stays refused after an error
 
 
+def test_four_instances_in_one_process_are_independent(fmu, params):
+    # the four wheelsets of a Bo'Bo' are four instances of one FMU in one host process
+    _, path = fmu
+    res = _host(path, "multi")
+    for v, omega in zip(res["speeds"], res["omega_W1"], strict=True):
+        # each wheel turns at its own instance's speed, plus a creep well below 1 % at 4000 N·m
+        assert omega * params.vehicle.wheel_radius == pytest.approx(v, rel=0.01)
+
+
 def test_max_communication_step_is_a_tenth_of_the_wheel_mode_period(params, tmp_path):
     from raildrive.analysis.modal import modal_analysis
     from raildrive.fmu.export import default_max_communication_step, wheel_mode_frequency
