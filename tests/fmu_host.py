@@ -10,6 +10,8 @@ run JSON
 refuse
     Low-level FMPy calls: after three good 1 ms steps, a step 100 times the limit (one instance), a NaN torque
     request (a second instance); each time the status of that step and of the next one, then terminate and free.
+vehicle JSON
+    The host's vehicle (mass, resistance, gradient) driven by the FMU's creep forces, explicit coupling.
 multi
     Four instances at once at different speeds; prints each one's wheel speed.
 """
@@ -30,7 +32,35 @@ def run(path: str, spec: dict) -> dict:
     return {"time": r["time"].tolist(), **{n: r[n].tolist() for n in names}}
 
 
-def _instance(path: str, name: str, speed: float = 20.0):
+def vehicle(path: str, spec: dict) -> dict:
+    """The host's vehicle on the FMU (explicit coupling), once per communication step in ``spec["steps"]``: per step
+    of ``h`` the FMU runs with the speed held; the host then integrates ``m dv/dt = F_W1 + F_W2 - R(v) - m g_slope``
+    by one explicit Euler step with the creep forces at the step's start and gives the FMU the new speed."""
+    m, res = spec["m_total"], spec["resistance"]
+    out = {}
+    for h in spec["steps"]:
+        fmu, vr, set_real, get_real, _ = _instance(path, f"vehicle-{h}", speed=spec["v0"],
+                                                   torque=spec["torque_request"], ramped=False)
+        v, t = spec["v0"], 0.0
+        force = sum(get_real([vr["F_W1"], vr["F_W2"]]))
+        times, speeds, forces = [t], [v], [force]
+        for _ in range(round(spec["stop_time"] / h)):
+            fmu.doStep(t, h)
+            t += h
+            r = (res[0] + res[1] * abs(v) + res[2] * v * v) * v / math.sqrt(v * v + spec["v_eps"] ** 2)
+            v += h * (force - r - m * spec["grade_acc"]) / m
+            set_real([vr["v_wheelset"]], [v])
+            force = sum(get_real([vr["F_W1"], vr["F_W2"]]))
+            times.append(t)
+            speeds.append(v)
+            forces.append(force)
+        fmu.terminate()
+        fmu.freeInstance()
+        out[repr(h)] = {"time": times, "v": speeds, "F": forces}
+    return out
+
+
+def _instance(path: str, name: str, speed: float = 20.0, torque: float = 4000.0, ramped: bool = True):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
     from fmpy.fmi3 import FMU3Slave
@@ -46,12 +76,13 @@ def _instance(path: str, name: str, speed: float = 20.0):
     if three:
         fmu.enterInitializationMode(startTime=0.0)
         fmu.setFloat64([vr["v_wheelset"]], [speed])
-        fmu.setFloat64([vr["torque_request"]], [4000.0])
+        fmu.setFloat64([vr["torque_request"]], [torque])
     else:
         fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
         fmu.setReal([vr["v_wheelset"]], [speed])
-        fmu.setReal([vr["torque_request"]], [4000.0])
+        fmu.setReal([vr["torque_request"]], [torque])
+    fmu.setBoolean([vr["torque_ramped"]], [ramped])
     fmu.exitInitializationMode()
     set_real = fmu.setFloat64 if three else fmu.setReal
     get_real = fmu.getFloat64 if three else fmu.getReal
@@ -114,6 +145,8 @@ if __name__ == "__main__":
     fmu_path, mode = sys.argv[1], sys.argv[2]
     if mode == "run":
         res = run(fmu_path, json.loads(sys.argv[3]))
+    elif mode == "vehicle":
+        res = vehicle(fmu_path, json.loads(sys.argv[3]))
     elif mode == "multi":
         res = multi(fmu_path)
     else:

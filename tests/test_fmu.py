@@ -96,6 +96,80 @@ def test_fmu_runs_the_constant_speed_scenario(fmu, scenario_run, params):
         params.vehicle.wheel_radius)
 
 
+def _phi(x):
+    """End-of-step excess of a first-order lag driven by a ramp that is reset every step, per ramp step:
+    ``1/x - 1/(e^x - 1)`` with ``x = h / tau`` (1/2 for h << tau, tau/h for h >> tau)."""
+    return 1.0 / x - 1.0 / np.expm1(x)
+
+
+@pytest.fixture(scope="module")
+def acceleration_run(params):
+    from raildrive.simulation.wheelset import resolve
+
+    scenario = load_scenario("acceleration", {"initial_speed": 10.0, "torque_ramped": False, "duration": DURATION,
+                                              "outputs.start": 0.0})
+    return resolve(params, scenario), simulate(params, scenario)
+
+
+def test_fmu_coupled_to_a_host_vehicle_errs_as_the_communication_step_explains(fmu, acceleration_run, params):
+    """The host's vehicle (the acceleration scenario's mass and resistance) driven by the FMU's creep forces,
+    explicit coupling, against ``raildrive run acceleration`` (the same vehicle inside the kernel).
+
+    The error the communication step h explains: over a step the FMU holds the host's speed while the wheel keeps
+    accelerating with the chain, so the slip velocity w = r omega - v drifts up by a h and is reset when the host
+    gives the new speed. The wheel pulls w back to the force balance with the time constant of its inertia on
+    the creep slope, ``tau = J_W / (r^2 dF/dw)`` (0.7 ms here: the axle mode's 13 ms period is far longer, so the
+    axle hardly moves within a step). The mean of w over a step is the run's; its value at the step's end, where
+    the FMU reports the creep force, exceeds it by ``a h phi(h / tau)`` (first-order lag driven by a saw-tooth,
+    :func:`_phi`). So the host receives creep forces too high by ``dF = sum_wheels dF/dw a h phi(h / tau)``, and
+    its speed runs ahead by ``dF (t_b - t_a) / m`` less its Euler step's lag ``h (F(t_b) - F(t_a)) / 2m``. Both are
+    predicted from the run's acceleration and creep slopes, not fitted; 10 % covers the model's simplifications
+    (one wheel, constant slope along the saw-tooth; measured within 2 %).
+    """
+    from raildrive.models.adhesion import creep_slope
+
+    _, path = fmu
+    p, r = acceleration_run
+    veh = p.vehicle
+    m = veh.mass + veh.trailing_mass
+    steps = (1e-3, 0.5e-3)
+    spec = {"steps": steps, "m_total": m, "v0": 10.0, "torque_request": 8000.0, "stop_time": DURATION,
+            "grade_acc": 0.0, "v_eps": 0.01,
+            "resistance": [veh.resistance_A + veh.trailing_resistance_A, veh.resistance_B + veh.trailing_resistance_B,
+                           veh.resistance_C + veh.trailing_resistance_C]}
+    got = _host(path, "vehicle", json.dumps(spec))
+    v_run = np.asarray(r["v"])
+    f_run = np.asarray(r["T_W1"]) + np.asarray(r["T_W2"])
+    accel = np.gradient(v_run, r.time)
+    # the run's acceleration and creep slopes along the run (after the start transient: 0.2 s .. end)
+    probe = np.searchsorted(r.time, np.linspace(0.2, DURATION, 9) - 1e-12)
+    slope = np.array([[creep_slope(p.contact, p.contact.wheels[w].condition, float(v_run[i]),
+                                   float(veh.wheel_radius * r[f"omega_{w}"][i] - v_run[i]))
+                       for w in p.drivetrain.wheels] for i in probe])  # N·s/m, per wheel
+    inertia = np.array([p.drivetrain.masses[w].inertia for w in p.drivetrain.wheels])
+    tau = inertia / (veh.wheel_radius**2 * slope)
+    bias = {}
+    for h in steps:
+        g = got[repr(h)]
+        t = np.array(g["time"])
+        idx = np.searchsorted(r.time, t - 1e-12)
+        np.testing.assert_allclose(r.time[idx], t, atol=1e-9)
+        d_force = np.array(g["F"]) - f_run[idx]
+        late = t >= 0.2 - 1e-9
+        predicted = float(np.mean(np.sum(slope * _phi(h / tau), axis=1) * accel[probe] * h))
+        measured = float(np.mean(d_force[late]))
+        assert measured == pytest.approx(predicted, rel=0.1), h
+        # the host's speed from 0.2 s on: ahead by the force excess over the time, behind by its Euler step's lag
+        f_host = np.array(g["F"])
+        k0 = int(np.argmax(late))
+        dv = (g["v"][-1] - v_run[idx][-1]) - (g["v"][k0] - v_run[idx][k0])
+        dv_pred = (predicted * (t[-1] - t[k0]) - 0.5 * h * (f_host[-1] - f_host[k0])) / m
+        assert dv == pytest.approx(dv_pred, rel=0.1), h
+        bias[h] = measured
+    # first order in h, but less than proportional: the wheel corrects a longer step more (phi falls with h/tau)
+    assert 1.0 < bias[1e-3] / bias[0.5e-3] < 2.0
+
+
 def test_fmu_refuses_long_steps_and_nan_with_an_error_status(fmu):
     version, path = fmu
     res = _host(path, "refuse")
