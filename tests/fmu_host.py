@@ -12,6 +12,8 @@ refuse
     request (a second instance); each time the status of that step and of the next one, then terminate and free.
 vehicle JSON
     The host's vehicle (mass, resistance, gradient) driven by the FMU's creep forces, explicit coupling.
+variable JSON
+    Communication steps of varying length, constant inputs; prints the outputs at the end.
 multi
     Four instances at once at different speeds; prints each one's wheel speed.
 """
@@ -122,6 +124,23 @@ def refuse(path: str) -> dict:
     return out
 
 
+def variable(path: str, spec: dict) -> dict:
+    """Communication steps cycling through ``spec["pattern"]`` (s) to ``spec["stop_time"]``, constant inputs."""
+    fmu, vr, _, get_real, _ = _instance(path, "variable", speed=spec["v0"], torque=spec["torque_request"],
+                                        ramped=False)
+    t, k = 0.0, 0
+    while t < spec["stop_time"] - 1e-12:
+        h = min(spec["pattern"][k % len(spec["pattern"])], spec["stop_time"] - t)
+        fmu.doStep(t, h)
+        t += h
+        k += 1
+    names = ["F_W1", "F_W2", "torque_axle"]
+    out = dict(zip(names, get_real([vr[n] for n in names]), strict=True))
+    fmu.terminate()
+    fmu.freeInstance()
+    return {"time": t, "steps": k, **out}
+
+
 def multi(path: str) -> dict:
     """Four instances at once (the four wheelsets of a Bo'Bo'), each at its own speed, stepped in turn."""
     speeds = (20.0, 10.0, 15.0, 5.0)
@@ -147,6 +166,8 @@ if __name__ == "__main__":
         res = run(fmu_path, json.loads(sys.argv[3]))
     elif mode == "vehicle":
         res = vehicle(fmu_path, json.loads(sys.argv[3]))
+    elif mode == "variable":
+        res = variable(fmu_path, json.loads(sys.argv[3]))
     elif mode == "multi":
         res = multi(fmu_path)
     else:

@@ -66,6 +66,8 @@ def test_fmu_is_valid(fmu):
     assert {v.name for v in md.modelVariables if v.causality == "output"} == {
         "F_W1", "F_W2", "omega_W1", "omega_W2", "torque_axle", "M_e", "i_1q", "i_dc"}
     assert {"condition_W1", "condition_W2"} <= {v.name for v in md.modelVariables if v.causality == "input"}
+    assert md.coSimulation.canHandleVariableCommunicationStepSize
+    assert md.coSimulation.needsExecutionTool  # Python with raildrive
 
 
 @pytest.fixture(scope="module")
@@ -94,6 +96,19 @@ def test_fmu_runs_the_constant_speed_scenario(fmu, scenario_run, params):
     # a run that reached traction: the creep forces carry the torque request through the gear
     assert got["F_W1"][-1] + got["F_W2"][-1] > 0.5 * scenario.torque_request * params.drivetrain.gear_ratio / (
         params.vehicle.wheel_radius)
+
+
+def test_fmu_takes_a_variable_communication_step(fmu, scenario_run):
+    # steps of 0.3, 0.7 and 1.1 ms in turn: with constant inputs the outputs at 0.2 s are the scenario's (as above)
+    _, path = fmu
+    scenario, r = scenario_run
+    got = _host(path, "variable", json.dumps({"v0": scenario.initial_speed, "torque_request": scenario.torque_request,
+                                              "pattern": [0.3e-3, 0.7e-3, 1.1e-3], "stop_time": 0.2}))
+    assert got["time"] == pytest.approx(0.2, abs=1e-12) and got["steps"] > 200
+    i = int(np.searchsorted(r.time, 0.2 - 1e-12))
+    for mine, theirs in (("F_W1", "T_W1"), ("F_W2", "T_W2"), ("torque_axle", "torque_k_A")):
+        ref = np.asarray(r[theirs])
+        assert got[mine] == pytest.approx(ref[i], abs=1e-6 * np.max(np.abs(ref))), mine
 
 
 def _phi(x):

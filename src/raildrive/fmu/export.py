@@ -135,8 +135,11 @@ def export_fmu(out: str | Path, params: DriveParams, *, fmi: int = 2, max_commun
                                      project_files=[src / EMBEDDED_PARAMS, src / EMBEDDED_SETTINGS],
                                      needsExecutionTool=True, canHandleVariableCommunicationStepSize=True)
             else:
+                # pythonfmu3 0.3.4 writes canHandleVariableCommunicationStepSize="false" unless told (it copies the
+                # last common option's value); the FMU does handle a variable step
                 FmuBuilder.build_FMU(script, dest=build,
-                                     project_files=[src / EMBEDDED_PARAMS, src / EMBEDDED_SETTINGS])
+                                     project_files=[src / EMBEDDED_PARAMS, src / EMBEDDED_SETTINGS],
+                                     needsExecutionTool=True, canHandleVariableCommunicationStepSize=True)
         finally:
             sys.path[:] = path_before  # the builders put the script's folder on sys.path
             sys.modules.pop(script.stem, None)
