@@ -53,8 +53,8 @@ def wheel_mode_frequency(params: DriveParams) -> float:
 
 def default_max_communication_step(params: DriveParams) -> float:
     """``1 / (10 f_w)`` (s) with ``f_w`` from :func:`wheel_mode_frequency`: ten communication points per period
-    of the fastest oscillation the host receives (Nyquist alone would allow five times more, but the host holds
-    the creep force over each step and would see that oscillation with a 36 degree phase lag per step)."""
+    of the fastest oscillation the host receives. The host holds the creep force over each step, which delays it by
+    half a step: a phase lag of ``180° f h``, 18° at ten steps per period, 90° at the Nyquist limit of two."""
     f = wheel_mode_frequency(params)
     return 1.0 / (STEPS_PER_PERIOD * f) if f > 0 else 1e-3
 
