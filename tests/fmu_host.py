@@ -14,6 +14,8 @@ vehicle JSON
     The host's vehicle (mass, resistance, gradient) driven by the FMU's creep forces, explicit coupling.
 variable JSON
     Communication steps of varying length, constant inputs; prints the outputs at the end.
+params
+    ``parameter_set`` set to another shipped set (runs) and to a missing one (every step refused, no crash).
 multi
     Four instances at once at different speeds; prints each one's wheel speed.
 """
@@ -62,7 +64,8 @@ def vehicle(path: str, spec: dict) -> dict:
     return out
 
 
-def _instance(path: str, name: str, speed: float = 20.0, torque: float = 4000.0, ramped: bool = True):
+def _instance(path: str, name: str, speed: float = 20.0, torque: float = 4000.0, ramped: bool = True,
+              strings: dict | None = None, init_status: list | None = None):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
     from fmpy.fmi3 import FMU3Slave
@@ -85,7 +88,11 @@ def _instance(path: str, name: str, speed: float = 20.0, torque: float = 4000.0,
         fmu.setReal([vr["v_wheelset"]], [speed])
         fmu.setReal([vr["torque_request"]], [torque])
     fmu.setBoolean([vr["torque_ramped"]], [ramped])
-    fmu.exitInitializationMode()
+    for key, value in (strings or {}).items():
+        fmu.setString([vr[key]], [value])
+    status = _status(fmu.exitInitializationMode)
+    if init_status is not None:
+        init_status.append(status)
     set_real = fmu.setFloat64 if three else fmu.setReal
     get_real = fmu.getFloat64 if three else fmu.getReal
     h_max = get_real([vr["max_communication_step"]])[0]
@@ -141,6 +148,21 @@ def variable(path: str, spec: dict) -> dict:
     return {"time": t, "steps": k, **out}
 
 
+def params(path: str) -> dict:
+    """The ``parameter_set`` parameter: empty (the embedded set), another shipped set with the same wheels, a set
+    that does not exist."""
+    out = {}
+    for name in ("", "bobo-6400kw-axle-hung", "no-such-set"):
+        init = []
+        fmu, vr, _, get_real, _ = _instance(path, name, strings={"parameter_set": name}, init_status=init)
+        steps = [_status(lambda f=fmu, k=k: f.doStep(k * 1e-3, 1e-3)) for k in range(20)]
+        values = get_real([vr["torque_axle"], vr["omega_W1"]])
+        fmu.terminate()
+        fmu.freeInstance()
+        out[name] = {"init": init[0], "steps": [st["status"] for st in steps], "torque_axle": values[0]}
+    return out
+
+
 def multi(path: str) -> dict:
     """Four instances at once (the four wheelsets of a Bo'Bo'), each at its own speed, stepped in turn."""
     speeds = (20.0, 10.0, 15.0, 5.0)
@@ -168,6 +190,8 @@ if __name__ == "__main__":
         res = vehicle(fmu_path, json.loads(sys.argv[3]))
     elif mode == "variable":
         res = variable(fmu_path, json.loads(sys.argv[3]))
+    elif mode == "params":
+        res = params(fmu_path)
     elif mode == "multi":
         res = multi(fmu_path)
     else:

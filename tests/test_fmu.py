@@ -196,6 +196,18 @@ def test_fmu_refuses_long_steps_and_nan_with_an_error_status(fmu):
         assert r["next"]["status"] == refused, (case, r["next"])  # the instance stays refused after an error
 
 
+def test_fmu_parameter_set_by_name(fmu):
+    version, path = fmu
+    res = _host(path, "params")
+    embedded, good, bad = res[""], res["bobo-6400kw-axle-hung"], res["no-such-set"]
+    for r in (embedded, good):
+        assert r["init"]["status"] == 0 and r["steps"] == [0] * 20 and r["torque_axle"] > 0.0
+    assert good["torque_axle"] != pytest.approx(embedded["torque_axle"], rel=1e-3)  # the other set's chain ran
+    # a set that does not exist: initialisation logs the reason, every step is refused, the host carries on
+    refused = 2 if version == 2 else 3
+    assert bad["steps"] == [refused] * 20
+
+
 def test_four_instances_in_one_process_are_independent(fmu, params):
     # the four wheelsets of a Bo'Bo' are four instances of one FMU in one host process
     _, path = fmu

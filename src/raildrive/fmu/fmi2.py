@@ -73,9 +73,10 @@ class DriveSlave2(Fmi2Slave):
         self.core.setup(start_time)
 
     def exit_initialization_mode(self):
+        # no exception: the C wrapper answers one by freeing the Python instance and then uses it again on the
+        # host's next call; a failed initialisation is logged and every doStep is refused with the reason
         if not self.core.initialise():
             self.log(f"initialisation failed: {self.core.error}", Fmi2Status.error)
-            raise RuntimeError(self.core.error)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self.core.do_step(current_time, step_size):

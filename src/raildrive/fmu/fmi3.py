@@ -50,9 +50,10 @@ class DriveSlave3(Fmi3Slave):
         self.register_variable(var, nested=False)
 
     def exit_initialization_mode(self):
+        # no exception: the C wrapper answers one by freeing the Python instance and then uses it again on the
+        # host's next call; a failed initialisation is logged and every doStep is refused with the reason
         if not self.core.initialise():
             self.log(f"initialisation failed: {self.core.error}", Fmi3Status.error)
-            raise RuntimeError(self.core.error)
 
     def do_step(self, current_time: float, step_size: float) -> Fmi3StepResult:
         if self.core.do_step(current_time, step_size):

@@ -209,7 +209,9 @@ class DriveCore:
             ``current_time`` that is not the last communication point, a bad input, or a divergence.
         """
         if self.error is not None:
-            return self._fail(f"refused after an earlier error: {self.error}")
+            if not self.error.startswith("refused after an earlier error: "):
+                self.error = f"refused after an earlier error: {self.error}"
+            return False
         if self.stepper is None:
             return self._fail("doStep before the end of initialisation")
         if self.time is None:  # no start time from the host (FMI 3): the first communication point is the start
