@@ -55,6 +55,8 @@ def test_fmu_is_valid(fmu):
     from fmpy.validation import validate_fmu
 
     version, path = fmu
+    assert [p.name for p in path.parent.iterdir()] == ["drive.fmu"]  # written atomically: no temporary left
+    assert oct(path.stat().st_mode & 0o777) == "0o644"
     assert validate_fmu(str(path)) == []
     md = read_model_description(str(path))
     assert md.fmiVersion.startswith(str(version))

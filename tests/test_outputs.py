@@ -58,6 +58,7 @@ COMMANDS = {
     "reproduce-resonance": ["reproduce", "resonance", "--quick", "--out", "{out}/d"],
     "reproduce-adhesion": ["reproduce", "adhesion", "--quick", "--out", "{out}/d"],
     "vehicle": ["vehicle", "--out", "{out}/x.png"],
+    "fmu": ["fmu", "export", "{out}/x.fmu"],
 }
 
 
