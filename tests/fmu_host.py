@@ -1,4 +1,5 @@
-"""A co-simulation host for the FMU tests, run in its own process: ``python fmu_host.py FMU MODE [JSON]``.
+"""A co-simulation host for the FMU tests, run in its own process: ``python fmu_host.py FMU MODE [JSON]``
+(``MODE`` ``all`` with JSON ``{mode: spec or null}`` runs several modes in one process).
 
 Each FMU test runs a host in a subprocess, so that the FMU's embedded-Python wrapper (pythonfmu's C library) and
 its module cache stay out of the test process. The host prints one JSON object on stdout, the last line.
@@ -182,19 +183,29 @@ def multi(path: str) -> dict:
     return {"speeds": list(speeds), "omega_W1": omega}
 
 
+MODES = {"run": run, "vehicle": vehicle, "variable": variable, "params": params, "multi": multi, "refuse": refuse}
+
+
+def run_all(path: str, specs: dict) -> dict:
+    """Every mode named in ``specs`` (mode -> its JSON spec, or None), in one process; a mode that fails gives
+    ``{"error": traceback}`` and the others still run."""
+    import traceback
+
+    out = {}
+    for mode, spec in specs.items():
+        try:
+            out[mode] = MODES[mode](path) if spec is None else MODES[mode](path, spec)
+        except Exception:
+            out[mode] = {"error": traceback.format_exc()}
+    return out
+
+
 if __name__ == "__main__":
     fmu_path, mode = sys.argv[1], sys.argv[2]
-    if mode == "run":
-        res = run(fmu_path, json.loads(sys.argv[3]))
-    elif mode == "vehicle":
-        res = vehicle(fmu_path, json.loads(sys.argv[3]))
-    elif mode == "variable":
-        res = variable(fmu_path, json.loads(sys.argv[3]))
-    elif mode == "params":
-        res = params(fmu_path)
-    elif mode == "multi":
-        res = multi(fmu_path)
+    spec = json.loads(sys.argv[3]) if len(sys.argv) > 3 else None
+    if mode == "all":
+        res = run_all(fmu_path, spec)
     else:
-        res = refuse(fmu_path)
+        res = MODES[mode](fmu_path) if spec is None else MODES[mode](fmu_path, spec)
     sys.stdout.write("\n" + json.dumps(res) + "\n")
     sys.stdout.flush()

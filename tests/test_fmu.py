@@ -32,6 +32,7 @@ HOST = Path(__file__).with_name("fmu_host.py")
 BUILDERS = {2: "pythonfmu", 3: "pythonfmu3"}
 DURATION = 1.0  # s simulated
 STEP = 1e-3  # s, the host's communication step
+VEHICLE_STEPS = (1e-3, 0.5e-3)  # s, the communication steps of the coupled-vehicle test
 
 
 def _host(fmu: Path, *args: str) -> dict:
@@ -40,6 +41,12 @@ def _host(fmu: Path, *args: str) -> dict:
     lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
     assert lines, f"the host printed no result (exit {proc.returncode}):\n{proc.stderr[-3000:]}"
     return json.loads(lines[-1])
+
+
+def _part(hosted: dict, mode: str) -> dict:
+    res = hosted[mode]
+    assert "error" not in res, res.get("error")
+    return res
 
 
 @pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
@@ -78,15 +85,46 @@ def scenario_run(params):
     return scenario, simulate(params, scenario)
 
 
-def test_fmu_runs_the_constant_speed_scenario(fmu, scenario_run, params):
+@pytest.fixture(scope="module")
+def acceleration_run(params):
+    from raildrive.simulation.wheelset import resolve
+
+    scenario = load_scenario("acceleration", {"initial_speed": 10.0, "torque_ramped": False, "duration": DURATION,
+                                              "outputs.start": 0.0})
+    return resolve(params, scenario), simulate(params, scenario)
+
+
+def _vehicle_spec(p) -> dict:
+    veh = p.vehicle
+    return {"steps": VEHICLE_STEPS, "m_total": veh.mass + veh.trailing_mass, "v0": 10.0, "torque_request": 8000.0,
+            "stop_time": DURATION, "grade_acc": 0.0, "v_eps": 0.01,
+            "resistance": [veh.resistance_A + veh.trailing_resistance_A, veh.resistance_B + veh.trailing_resistance_B,
+                           veh.resistance_C + veh.trailing_resistance_C]}
+
+
+@pytest.fixture(scope="module")
+def hosted(fmu, scenario_run, acceleration_run, params):
+    """Every host run of one FMU, in one host process (each process costs seconds of start-up)."""
     _, path = fmu
-    scenario, r = scenario_run
+    scenario, _ = scenario_run
     start = {"v_wheelset": scenario.initial_speed, "torque_request": scenario.torque_request,
              "torque_ramped": scenario.torque_ramped}
     for w in params.drivetrain.wheels:
         start[f"Q_{w}"] = params.contact.wheels[w].wheel_load
         start[f"condition_{w}"] = list(params.contact.conditions).index(params.contact.wheels[w].condition)
-    got = _host(path, "run", json.dumps({"stop_time": DURATION, "step": STEP, "start_values": start}))
+    specs = {
+        "run": {"stop_time": DURATION, "step": STEP, "start_values": start},
+        "variable": {"v0": scenario.initial_speed, "torque_request": scenario.torque_request,
+                     "pattern": [0.3e-3, 0.7e-3, 1.1e-3], "stop_time": 0.2},
+        "vehicle": _vehicle_spec(acceleration_run[0]),
+        "refuse": None, "params": None, "multi": None,
+    }
+    return _host(path, "all", json.dumps(specs))
+
+
+def test_fmu_runs_the_constant_speed_scenario(hosted, scenario_run, params):
+    scenario, r = scenario_run
+    got = _part(hosted, "run")
     t = np.array(got["time"])
     assert t.size == round(DURATION / STEP) + 1
     idx = np.searchsorted(r.time, t - 1e-12)
@@ -100,12 +138,10 @@ def test_fmu_runs_the_constant_speed_scenario(fmu, scenario_run, params):
         params.vehicle.wheel_radius)
 
 
-def test_fmu_takes_a_variable_communication_step(fmu, scenario_run):
+def test_fmu_takes_a_variable_communication_step(hosted, scenario_run):
     # steps of 0.3, 0.7 and 1.1 ms in turn: with constant inputs the outputs at 0.2 s are the scenario's (as above)
-    _, path = fmu
-    scenario, r = scenario_run
-    got = _host(path, "variable", json.dumps({"v0": scenario.initial_speed, "torque_request": scenario.torque_request,
-                                              "pattern": [0.3e-3, 0.7e-3, 1.1e-3], "stop_time": 0.2}))
+    _, r = scenario_run
+    got = _part(hosted, "variable")
     assert got["time"] == pytest.approx(0.2, abs=1e-12) and got["steps"] > 200
     i = int(np.searchsorted(r.time, 0.2 - 1e-12))
     for mine, theirs in (("F_W1", "T_W1"), ("F_W2", "T_W2"), ("torque_axle", "torque_k_A")):
@@ -119,16 +155,7 @@ def _phi(x):
     return 1.0 / x - 1.0 / np.expm1(x)
 
 
-@pytest.fixture(scope="module")
-def acceleration_run(params):
-    from raildrive.simulation.wheelset import resolve
-
-    scenario = load_scenario("acceleration", {"initial_speed": 10.0, "torque_ramped": False, "duration": DURATION,
-                                              "outputs.start": 0.0})
-    return resolve(params, scenario), simulate(params, scenario)
-
-
-def test_fmu_coupled_to_a_host_vehicle_errs_as_the_communication_step_explains(fmu, acceleration_run, params):
+def test_fmu_coupled_to_a_host_vehicle_errs_as_the_communication_step_explains(hosted, acceleration_run):
     """The host's vehicle (the acceleration scenario's mass and resistance) driven by the FMU's creep forces,
     explicit coupling, against ``raildrive run acceleration`` (the same vehicle inside the kernel).
 
@@ -145,16 +172,10 @@ def test_fmu_coupled_to_a_host_vehicle_errs_as_the_communication_step_explains(f
     """
     from raildrive.models.adhesion import creep_slope
 
-    _, path = fmu
     p, r = acceleration_run
     veh = p.vehicle
     m = veh.mass + veh.trailing_mass
-    steps = (1e-3, 0.5e-3)
-    spec = {"steps": steps, "m_total": m, "v0": 10.0, "torque_request": 8000.0, "stop_time": DURATION,
-            "grade_acc": 0.0, "v_eps": 0.01,
-            "resistance": [veh.resistance_A + veh.trailing_resistance_A, veh.resistance_B + veh.trailing_resistance_B,
-                           veh.resistance_C + veh.trailing_resistance_C]}
-    got = _host(path, "vehicle", json.dumps(spec))
+    got = _part(hosted, "vehicle")
     v_run = np.asarray(r["v"])
     f_run = np.asarray(r["T_W1"]) + np.asarray(r["T_W2"])
     accel = np.gradient(v_run, r.time)
@@ -166,7 +187,7 @@ def test_fmu_coupled_to_a_host_vehicle_errs_as_the_communication_step_explains(f
     inertia = np.array([p.drivetrain.masses[w].inertia for w in p.drivetrain.wheels])
     tau = inertia / (veh.wheel_radius**2 * slope)
     bias = {}
-    for h in steps:
+    for h in VEHICLE_STEPS:
         g = got[repr(h)]
         t = np.array(g["time"])
         idx = np.searchsorted(r.time, t - 1e-12)
@@ -187,9 +208,9 @@ def test_fmu_coupled_to_a_host_vehicle_errs_as_the_communication_step_explains(f
     assert 1.0 < bias[1e-3] / bias[0.5e-3] < 2.0
 
 
-def test_fmu_refuses_long_steps_and_nan_with_an_error_status(fmu):
-    version, path = fmu
-    res = _host(path, "refuse")
+def test_fmu_refuses_long_steps_and_nan_with_an_error_status(fmu, hosted):
+    version, _ = fmu
+    res = _part(hosted, "refuse")
     refused = 2 if version == 2 else 3  # fmi2Discard: pythonfmu's only non-fatal refusal; fmi3Error
     for case in ("long", "nan"):
         r = res[case]
@@ -198,9 +219,9 @@ def test_fmu_refuses_long_steps_and_nan_with_an_error_status(fmu):
         assert r["next"]["status"] == refused, (case, r["next"])  # the instance stays refused after an error
 
 
-def test_fmu_parameter_set_by_name(fmu):
-    version, path = fmu
-    res = _host(path, "params")
+def test_fmu_parameter_set_by_name(fmu, hosted):
+    version, _ = fmu
+    res = _part(hosted, "params")
     embedded, good, bad = res[""], res["bobo-6400kw-axle-hung"], res["no-such-set"]
     for r in (embedded, good):
         assert r["init"]["status"] == 0 and r["steps"] == [0] * 20 and r["torque_axle"] > 0.0
@@ -210,10 +231,9 @@ def test_fmu_parameter_set_by_name(fmu):
     assert bad["steps"] == [refused] * 20
 
 
-def test_four_instances_in_one_process_are_independent(fmu, params):
+def test_four_instances_in_one_process_are_independent(hosted, params):
     # the four wheelsets of a Bo'Bo' are four instances of one FMU in one host process
-    _, path = fmu
-    res = _host(path, "multi")
+    res = _part(hosted, "multi")
     for v, omega in zip(res["speeds"], res["omega_W1"], strict=True):
         # each wheel turns at its own instance's speed, plus a creep well below 1 % at 4000 N·m
         assert omega * params.vehicle.wheel_radius == pytest.approx(v, rel=0.01)

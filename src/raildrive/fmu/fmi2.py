@@ -42,6 +42,7 @@ class DriveSlave2(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.core = DriveCore(kwargs.get("resources"))
+        self._reported = False  # the reason of the first refusal logged
         c = self.core
         for s in c.inputs:
             self._register(s, Fmi2Causality.input, Fmi2Variability.continuous if s.type == "Real"
@@ -77,9 +78,12 @@ class DriveSlave2(Fmi2Slave):
         # host's next call; a failed initialisation is logged and every doStep is refused with the reason
         if not self.core.initialise():
             self.log(f"initialisation failed: {self.core.error}", Fmi2Status.error)
+            self._reported = True
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self.core.do_step(current_time, step_size):
             return True
-        self.log(self.core.error, Fmi2Status.error)
+        if not self._reported:  # the reason once: every later step is refused for it
+            self.log(self.core.error, Fmi2Status.error)
+            self._reported = True
         return False

@@ -24,6 +24,7 @@ class DriveSlave3(Fmi3Slave):
         self.description = ("raildrive wheelset drive: asynchronous motor, inverter, vector control and torsional "
                             "chain with wheel-rail contact; the host gives speed, loads, friction and torque request")
         self.core = DriveCore(kwargs.get("resources"))
+        self._reported = False  # the reason of the first refusal logged
         c = self.core
         units = sorted({s.unit for s in (*c.inputs, *c.outputs, *c.parameters) if s.unit})
         self.register_units([Unit(u, **BASE_UNITS[u]) for u in units])
@@ -54,9 +55,12 @@ class DriveSlave3(Fmi3Slave):
         # host's next call; a failed initialisation is logged and every doStep is refused with the reason
         if not self.core.initialise():
             self.log(f"initialisation failed: {self.core.error}", Fmi3Status.error)
+            self._reported = True
 
     def do_step(self, current_time: float, step_size: float) -> Fmi3StepResult:
         if self.core.do_step(current_time, step_size):
             return Fmi3StepResult()
-        self.log(self.core.error, Fmi3Status.error)
+        if not self._reported:  # the reason once: every later step is refused for it
+            self.log(self.core.error, Fmi3Status.error)
+            self._reported = True
         return Fmi3StepResult(status=Fmi3Status.error)
