@@ -126,9 +126,15 @@ def refuse(path: str) -> dict:
             first = _status(lambda f=fmu, t=t: f.doStep(t, 1e-3))
             set_real([vr["torque_request"]], [4000.0])
         after = _status(lambda f=fmu, t=t: f.doStep(t, 1e-3))
+        status = {}
+        if hasattr(fmu, "getBooleanStatus"):  # FMI 2: a discarded step says whether the slave can go on
+            from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
+
+            status = {"terminated": bool(fmu.getBooleanStatus(fmi2Terminated)),
+                      "last_successful_time": fmu.getRealStatus(fmi2LastSuccessfulTime)}
         fmu.terminate()
         fmu.freeInstance()
-        out[case] = {"F_W1_before": good, "h_max": h_max, "step": first, "next": after}
+        out[case] = {"F_W1_before": good, "h_max": h_max, "step": first, "next": after, "t": t, **status}
     return out
 
 

@@ -217,6 +217,9 @@ def test_fmu_refuses_long_steps_and_nan_with_an_error_status(fmu, hosted):
         assert math.isfinite(r["F_W1_before"]) and r["F_W1_before"] != 0.0, case  # the good steps ran
         assert r["step"]["status"] == refused, (case, r["step"])
         assert r["next"]["status"] == refused, (case, r["next"])  # the instance stays refused after an error
+        if version == 2:  # fmi2Discard with the slave's word that it cannot go on, at the last good point
+            assert r["terminated"] is True
+            assert r["last_successful_time"] == pytest.approx(r["t"])
 
 
 def test_fmu_parameter_set_by_name(fmu, hosted):
