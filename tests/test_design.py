@@ -69,6 +69,7 @@ def test_eigenfrequencies_of_two_masses(default):
             "drivetrain.wheels": ["A", "B"],
             "drivetrain.pinion_shaft": "k",
             "drivetrain.axle": "k",
+            "drivetrain.gear_mesh": None,  # a chain of its own: no gear teeth
             "contact.wheels": {w: {"wheel_load": 1e5, "condition": "dry"} for w in ("A", "B")},
         },
     )
@@ -126,7 +127,7 @@ def test_analyse_resonance_names_the_line_at_the_peak(default):
     channels = {"torque_k_R": x, "v": np.full(t.size, 23.0), "f_1": np.full(t.size, f1)}
     r = Result(t, channels, metadata={"parameters_toml": to_toml(default)})
     res = analyse_resonance(default, r)
-    assert res.line.label == "f_PWM-3f1" and res.line.kind == "torque"
+    assert res.line.label == "f_PWM-3f1" and res.line.kind == "pwm-torque"
     assert res.line_frequency_hz == pytest.approx(f_line, rel=1e-12)
     assert res.window.f_peak == pytest.approx(f_line, abs=0.05)
     # f_PWM - 3f1 lies half-way between the current sidebands f_PWM - 2f1 and f_PWM - 4f1: both are f1 away
@@ -183,7 +184,7 @@ def test_modal_gain_against_the_exact_forced_response(default):
 
 
 def test_quasi_static_peak_at_a_crossing(default):
-    (line,) = [ln for ln in excitation_lines(kinds=("torque",)) if ln.label == "f_PWM-3f1"]
+    (line,) = [ln for ln in excitation_lines(kinds=("pwm-torque",)) if ln.label == "f_PWM-3f1"]
     q = quasi_static_peak(default, "k_R", 5, line, [0.0, 30.0], [200.0, 200.0], (0.0, 86 / 3.6))
     gain, f5, zeta = modal_gain(default, "k_R", 5)
     # |w_j² - w² + 2i zeta w_j w| is least at w = w_j sqrt(1 - 2 zeta²), where it is
@@ -196,6 +197,9 @@ def test_quasi_static_peak_at_a_crossing(default):
 
 
 # -- stiffness design ---------------------------------------------------------------------------
+
+
+STUDY = (0.0, 86 / 3.6)  # the study's speed range (m/s)
 
 
 def flat_excitation(default, magnitude):
@@ -222,7 +226,7 @@ def test_design_of_k_r_against_one_line(default):
     (line,) = [ln for ln in design_lines() if ln.label == "f_PWM-3f1"]
     lines = [line]
     exc = [HarmonicPoint(v, 0.0, (line,), np.zeros(1), {"M_e": np.array([200.0])}, {"M_e": "N·m"}) for v in (0.0, 30.0)]
-    d = design_stiffness(default, "k_R", lines=lines, excitation=exc, margin=0.03)
+    d = design_stiffness(default, "k_R", lines=lines, excitation=exc, margin=0.03, speed_range=STUDY)
     f_c, v_max = default.inverter.f_carrier, 86 / 3.6
     f_low = f_c - 3 * hand_f1(default, v_max)  # the line's lowest frequency, at 86 km/h
     lo, hi = d.recommended
@@ -244,11 +248,11 @@ def test_design_of_k_r_against_one_line(default):
 def test_a_conflict_says_whether_the_line_crosses(default):
     """The same record as a Campbell near miss: the same carrier as test_campbell's near miss (f_PWM - 3f1 ends
     1 % above f5 at 86 km/h) is a conflict that does not cross; the default carrier's crosses."""
-    line = [ExcitationLine("f_PWM-3f1", "torque", 1, -3)]
+    line = [ExcitationLine("f_PWM-3f1", "pwm-torque", 1, -3)]
     f5 = eigenfrequencies(default)[4]
     near = with_overrides(default, {"inverter.f_carrier": 1.01 * f5 + 3 * hand_f1(default, 86 / 3.6)})
-    (miss,) = design_stiffness(near, "k_R", lines=line, margin=0.03).nominal_conflicts
-    (hit,) = design_stiffness(default, "k_R", lines=line, margin=0.03).nominal_conflicts
+    (miss,) = design_stiffness(near, "k_R", lines=line, margin=0.03, speed_range=STUDY).nominal_conflicts
+    (hit,) = design_stiffness(default, "k_R", lines=line, margin=0.03, speed_range=STUDY).nominal_conflicts
     assert (miss.mode, miss.crosses, hit.mode, hit.crosses) == (5, False, 5, True)
     # the design's line grid has 400 speeds: the closest approach of the miss is its end, 1 % away
     assert miss.relative_distance == pytest.approx(0.01, rel=1e-3)
@@ -256,7 +260,7 @@ def test_a_conflict_says_whether_the_line_crosses(default):
 
 
 def test_a_line_below_the_threshold_does_not_count(default):
-    d_weak = design_stiffness(default, "k_R", excitation=flat_excitation(default, 10.0))
+    d_weak = design_stiffness(default, "k_R", excitation=flat_excitation(default, 10.0), speed_range=STUDY)
     assert not d_weak.nominal_conflicts and d_weak.recommended[0] <= 1.0 <= d_weak.recommended[1]
     assert d_weak.suggested == 1.0
 
@@ -264,6 +268,7 @@ def test_a_line_below_the_threshold_does_not_count(default):
 def test_every_line_everywhere_leaves_no_stiffness_of_the_axle(default):
     """Mode 5 does not depend on k_A, and f_PWM - 3f1 sweeps through it: nothing to recommend."""
     d = design_stiffness(default, "k_A", excitation=None, n_ratios=41)
+    assert d.speed_range == (0.0, default.vehicle.max_speed)  # the whole speed range by default
     assert d.recommended is None and d.suggested is None and d.intervals == []
     assert "none" in d.to_text()
 
@@ -324,7 +329,9 @@ def test_cli_bad_input_exits_2(argv, text):
 
 def test_cli_confirms_the_suggestion_with_simulations(tmp_path):
     """Excitation from constant-speed runs, then accelerations at nominal and suggested k_R (2 workers)."""
-    code, out, _ = run_cli(["design", "stiffness", "--element", "k_R", "--out", str(tmp_path / "d"), "--json"])
+    # the study's range (0-86 km/h): its conclusion, "below 85 %"
+    argv = ["design", "stiffness", "--element", "k_R", "--speed-max", "86", "--out", str(tmp_path / "d"), "--json"]
+    code, out, _ = run_cli(argv)
     assert code == 0
     d = json.loads(out)
     _, hi = d["recommended"]["ratio"]

@@ -44,6 +44,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..models.gear_mesh import N_GM
+
 # --- global plant floats pg ---------------------------------------------------------------------
 (
     PG_LAMBDA0,  # contact eigenvalue bound times speed, max over wheels of r² slope G a b c11 / J (m/s · 1/s)
@@ -71,8 +73,9 @@ import numpy as np
     PD_GEAR,  # gear ratio (-)
     PD_COMP_Q0,  # axle-load compensation: the drive's static axle load Q_0,j (N)
     PD_COMP_G,  # axle-load compensation: its load change per newton of total tractive effort g_j (1/N)
-    N_PD,
+    PD_GM0,  # first of the gear mesh's N_GM floats (raildrive.models.gear_mesh; GM_ON = 0: off)
 ) = range(14)
+N_PD = PD_GM0 + N_GM
 
 # --- per-drive integers idr[d] ------------------------------------------------------------------
 (
