@@ -56,10 +56,6 @@ SECOND = {  # another traction height, pivot distance and wheelbase
 NO_SHEAR = {"locomotive.body.secondary.shear_stiffness": 0.0}
 
 
-@pytest.fixture(scope="module")
-def params():
-    return load_params()
-
 
 @pytest.fixture(scope="module")
 def model(params):

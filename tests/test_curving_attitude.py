@@ -32,12 +32,6 @@ from raildrive.analysis.curving import (
 from raildrive.models.creep_combined import CT_C11, pack_contact
 from raildrive.models.curving import ATT_PSI, ATT_Y, attitude_at
 from raildrive.models.kalker import kalker_coefficients
-from raildrive.parameters import load_params
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_params()
 
 
 @pytest.fixture(scope="module")

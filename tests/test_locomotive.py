@@ -29,10 +29,6 @@ DRIVE_CHANNELS = ["M_e", "i_1q", "psi_2", "omega_R", "torque_k_R", "torque_k_A",
                   "E_slip", "M_ref"]
 
 
-@pytest.fixture(scope="module")
-def params():
-    return load_params()
-
 
 def test_locomotive_parameters_override_one_axle_and_name_it_in_errors(params):
     p = load_params(None, ["locomotive.drives.3.vehicle.wheel_radius=0.585"])

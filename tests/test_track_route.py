@@ -17,17 +17,12 @@ import pytest
 from raildrive.errors import InputError, RouteError
 from raildrive.models.adhesion import pack_condition
 from raildrive.models.route_lookup import friction_at, irregularity_at, route_geometry
-from raildrive.parameters import load_params
 from raildrive.simulation.events import interp_condition
 from raildrive.track import library_routes, load_route, validate_route
 from raildrive.track.tables import RAIL_LEFT, RAIL_RIGHT, pack_route
 
 BASE = {"name": "t", "length": 1000.0}
 
-
-@pytest.fixture(scope="module")
-def params():
-    return load_params()
 
 
 @pytest.fixture(scope="module")
