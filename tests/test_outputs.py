@@ -178,3 +178,29 @@ def test_only_dead_writers_of_this_host_are_cleaned(tmp_path):
     assert [p.name for p in removed] == [files["dead"]]
     left = sorted(p.name for p in tmp_path.iterdir())
     assert left == sorted(n for k, n in files.items() if k != "dead")
+
+
+def test_the_figure_label_check_finds_an_unlabelled_axis(tmp_path):
+    # the check the reproductions' figures go through (cli_helpers.unlabelled_axes), on hand-made figures
+    from matplotlib.figure import Figure
+
+    from cli_helpers import unlabelled_axes
+
+    fig = Figure()
+    top, bottom = fig.subplots(2, 1)  # separate x axes: both need an x label
+    for ax in (top, bottom):
+        ax.plot([0, 1], [0, 1])
+        ax.set_ylabel("torque [N·m]")
+    bottom.set_xlabel("time [s]")
+    fig.suptitle("two panels")
+    fig.savefig(tmp_path / "a.png")
+    assert unlabelled_axes(fig) == ["two panels: axes 0 x"]
+
+    shared = Figure()
+    top, bottom = shared.subplots(2, 1, sharex=True)  # the top panel's x tick labels are hidden
+    for ax in (top, bottom):
+        ax.plot([0, 1], [0, 1])
+        ax.set_ylabel("v [km/h]")
+    bottom.set_xlabel("time [s]")
+    shared.savefig(tmp_path / "b.png")
+    assert unlabelled_axes(shared) == []

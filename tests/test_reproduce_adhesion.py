@@ -19,7 +19,7 @@ from importlib import resources
 import numpy as np
 import pytest
 
-from cli_helpers import run_cli
+from cli_helpers import check_figure_labels, run_cli
 from raildrive.analysis.modal import modal_analysis
 from raildrive.cli.reproduce import _fit_text
 from raildrive.models.adhesion import adhesion_peak, creep_curve
@@ -54,11 +54,12 @@ def quick(tmp_path_factory):
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(study, "reproduce_adhesion", capture)
+        made["unlabelled"] = check_figure_labels(mp)  # every axis of every figure is labelled
         code, stdout, stderr = run_cli(
             ["reproduce", "adhesion", "--quick", "--workers", "0", "--out", str(out), "--json"]
         )
     assert code == 0, stderr
-    return out, json.loads(stdout), made["rep"]
+    return out, json.loads(stdout), made["rep"], made["unlabelled"]
 
 
 @pytest.fixture(scope="module")
@@ -108,6 +109,11 @@ def test_done_criteria(run):
     assert d["false_alarms"]["count"] == 0 and d["false_alarms"]["simulated_s"] >= 19.9
     assert all(d["criteria"].values())
     assert d["improved"]["trigger"] == "current detector" and d["standard"]["trigger"] == "standard"
+
+def test_every_axis_of_every_figure_is_labelled(quick):
+    figures = quick[3]
+    assert figures["figures"] >= 5  # the check saw the report's figures
+    assert figures["unlabelled"] == []
 
 
 def test_oscillation_is_the_drive_mode(run):

@@ -19,7 +19,7 @@ import stat
 
 import pytest
 
-from cli_helpers import run_cli
+from cli_helpers import check_figure_labels, run_cli
 from raildrive.analysis.modal import modal_analysis
 from raildrive.parameters import with_overrides
 from raildrive.report.resonance import study_rows, write_report
@@ -42,9 +42,10 @@ def quick(tmp_path_factory):
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(study, "reproduce_resonance", capture)
+        made["unlabelled"] = check_figure_labels(mp)  # every axis of every figure is labelled
         code, stdout, stderr = run_cli(["reproduce", "resonance", "--quick", "--out", str(out), "--json"])
     assert code == 0, stderr
-    return out, json.loads(stdout), made["rep"]
+    return out, json.loads(stdout), made["rep"], made["unlabelled"]
 
 
 @pytest.fixture(scope="module")
@@ -174,6 +175,11 @@ def test_files_figures_report(run, default):
     assert "Where the run differs from the study" in report
     assert "PHYSICS.md" not in report and "VEHICLE.md" not in report
     assert json.loads((out / "summary.json").read_text()) == json.loads(json.dumps(d))
+
+def test_every_axis_of_every_figure_is_labelled(quick):
+    figures = quick[3]
+    assert figures["figures"] >= 8  # the check saw the report's figures
+    assert figures["unlabelled"] == []
 
 
 def _report(rep, tmp_path, name="report.md") -> str:
