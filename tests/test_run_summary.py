@@ -14,6 +14,7 @@ import pytest
 
 import raildrive.cli.run as cli_run
 from cli_helpers import run_cli
+from raildrive._numba_cache import COMPILE_TIME
 from raildrive.analysis.summary import bench_metrics, run_summary
 from raildrive.cli._common import format_quantity
 from raildrive.models.motor import steady_state
@@ -68,7 +69,7 @@ def test_compile_notice_is_printed_once_when_the_cache_is_cold(tmp_path, monkeyp
     monkeypatch.setattr(cache, "kernel_is_cached", lambda: False)
     code, out, err = run_cli(["run", "acceleration", "--duration", "0.05", "--out", str(tmp_path), "--json"])
     assert code == 0 and json.loads(out)
-    assert err.count("compiling the simulation kernel") == 1 and "about 20 s" in err
+    assert err.count("compiling the simulation kernel") == 1 and COMPILE_TIME in err
     monkeypatch.setattr(cache, "kernel_is_cached", lambda: True)
     code, _, err = run_cli(["run", "acceleration", "--duration", "0.05", "--out", str(tmp_path)])
     assert code == 0 and "compiling" not in err

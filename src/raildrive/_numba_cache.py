@@ -16,6 +16,11 @@ from pathlib import Path
 _COMPILED_PACKAGES = ("models", "control", "simulation")
 _COMPILED_MODULES = ("_jit.py",)  # the compile options of the time loop
 
+#: How long a cold compilation of the kernel takes, as the command line tells the user: 52 s measured on
+#: the 2-core development machine with nothing else running (``raildrive bench --json`` ->
+#: ``compile_or_load_s``, docs/theory/simulation.md), several minutes of wall time when other work shares it.
+COMPILE_TIME = "about a minute, longer on a busy machine"
+
 def source_hash() -> str:
     """Short hash of the sources of the compiled packages and of the time loop's compile options."""
     root = Path(__file__).parent
@@ -56,7 +61,7 @@ def configure() -> None:
 def kernel_is_cached() -> bool | None:
     """Whether numba's cache already holds a compiled simulation kernel for these sources.
 
-    ``False`` means the next simulation compiles first (about 20 s); ``None`` that it cannot be told
+    ``False`` means the next simulation compiles first (:data:`COMPILE_TIME`); ``None`` that it cannot be told
     (numba's cache internals moved). Imports the kernel module (numba, no compilation).
     """
     try:

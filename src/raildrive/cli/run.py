@@ -101,11 +101,11 @@ def _run(args: argparse.Namespace) -> int:
 
 def announce_compilation() -> None:
     """Say once, on stderr, that the kernel is being compiled when numba's cache does not hold it yet."""
-    from .._numba_cache import kernel_is_cached
+    from .._numba_cache import COMPILE_TIME, kernel_is_cached
 
     if kernel_is_cached() is False:
-        print("raildrive: compiling the simulation kernel (first run after an install or an update, about "
-              "20 s); later runs load it from the cache at once", file=sys.stderr, flush=True)
+        print(f"raildrive: compiling the simulation kernel (first run after an install or an update, {COMPILE_TIME}); "
+              "later runs load it from the cache at once", file=sys.stderr, flush=True)
 
 
 _PERCENT = ("efficiency", "slip", "settled_change")

@@ -76,11 +76,11 @@ def _run(args: argparse.Namespace) -> int:
         output_folder(args.out)
     def announce(prep, n_cases: int) -> None:  # the study is valid and cases will run
         if getattr(EVALUATORS.get(prep.study.evaluator), "uses_scenario", False):  # its cases simulate
-            from .._numba_cache import kernel_is_cached
+            from .._numba_cache import COMPILE_TIME, kernel_is_cached
 
             if kernel_is_cached() is False:
                 print("raildrive: the simulation kernel is not compiled yet: the first case of each worker "
-                      "compiles it (about 20 s); later cases and sweeps load it from the cache", file=sys.stderr,
+                      f"compiles it ({COMPILE_TIME}); later cases and sweeps load it from the cache", file=sys.stderr,
                       flush=True)
 
     summary = execute_study(
