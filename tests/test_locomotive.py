@@ -192,8 +192,13 @@ def test_an_axle_driven_into_a_slide_is_cut_and_the_others_are_not(rigid):
         assert np.all(r[f"antislip_active_{a}"] == 0.0)
 
 
+#: First detection time and drift of each reference source, for the second parametrisation to compare (kept in
+#: this process only: pytest's cache would carry a value from an earlier run, and may be switched off).
+_DRIFT: dict[str, list[float]] = {}
+
+
 @pytest.mark.parametrize("source", ["wheelsets", "measured"])
-def test_all_axles_slipping_together_drag_the_minimum_speed_reference_along(source, request):
+def test_all_axles_slipping_together_drag_the_minimum_speed_reference_along(source):
     # All rails degrade slowly into wet under full torque: the four wheelsets creep up together. With the
     # reference from the wheelsets (the slowest, followed at up to 1 m/s²) it drifts up with them and the slip
     # criterion sees no slip; with a measured vehicle speed it sees it. (The acceleration criterion is set to
@@ -209,13 +214,12 @@ def test_all_axles_slipping_together_drag_the_minimum_speed_reference_along(sour
     t_first = min(first)
     before = r.time < t_first
     drift = float(np.max((r["v_ref_1"] - r["v"])[before]))
-    request.config.cache.set(f"locomotive/drift/{source}", [t_first, drift])
+    _DRIFT[source] = [t_first, drift]
     if source == "wheelsets":
         assert drift > 0.3  # m/s: the reference has left the vehicle speed
     else:
         assert drift < 0.1  # the measured speed's noise and filter lag only
-    other = request.config.cache.get("locomotive/drift/wheelsets" if source == "measured" else
-                                     "locomotive/drift/measured", None)
+    other = _DRIFT.get("wheelsets" if source == "measured" else "measured")
     if other is not None:  # the second of the two runs compares them: the drifting reference reacts later
         t_wheelsets, t_measured = (other[0], t_first) if source == "measured" else (t_first, other[0])
         assert t_wheelsets > t_measured + 0.1
