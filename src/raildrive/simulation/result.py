@@ -16,7 +16,8 @@ File layout (format 1)
 ----------------------
 Dimensions ``time`` and, if present, ``time_fast``, each a coordinate variable in seconds.
 One variable per channel with attributes ``units`` (in the form of the CF conventions, which
-UDUNITS-2 and pint parse: ``N m``, ``rad s-1``, ``1`` for dimensionless) and ``long_name``; no
+UDUNITS-2 and pint's CF-aware registry ``cf_xarray.units`` parse: ``N m``, ``rad s-1``, ``1`` for
+dimensionless) and ``long_name``; no
 ``_FillValue`` anywhere. Files written before the units took that form carry the readable form
 (``N·m``); both load. In memory a result holds the readable form (:meth:`Result.unit`), as
 terminals and figures show it. A channel recorded on both time bases (``M_e`` at the output rate and at full rate)
