@@ -60,7 +60,11 @@ EIGENFREQUENCY = "eigenfrequency"
 
 #: Modules of raildrive that register further evaluators and metrics (imported on first need, so the
 #: sweep package does not depend on them at import time).
-PLUGIN_MODULES = ("raildrive.design.metrics", "raildrive.reproduce.adhesion_sweep")
+PLUGIN_MODULES = (
+    "raildrive.design.metrics",
+    "raildrive.reproduce.adhesion_sweep",
+    "raildrive.reproduce.locomotive_sweep",
+)
 
 
 def load_plugins() -> None:
