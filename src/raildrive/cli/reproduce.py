@@ -37,6 +37,15 @@ STUDIES = {
         "running, no sensitivity study",
         0,
     ),
+    "locomotive": (
+        "the locomotive in a curve: one axle self-excites, standard vs improved protection (Fig. 22, Sect. 3.3)",
+        "Sect. 3.3 / Fig. 22 of the study on the whole Bo'Bo' locomotive running through a curve (route "
+        "curve-300m-leaves): standard against improved (current detector) protection, figures per axle, report.md "
+        "with the study-vs-raildrive table; beyond the study: all axles slipping together and a sweep of curve "
+        "radius x friction condition x train mass. Writes PNG figures, report.md and summary.json into --out.",
+        "8 s per protection instead of 20 s, a 2 x 2 x 1 sweep of 6 s runs",
+        0,
+    ),
 }
 
 
@@ -51,12 +60,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                        help=f"output folder (default: reproduce-{name})")
         q.add_argument("--quick", action="store_true", help=quick)
         add_executor_options(q, what="the sweeps", min_workers=min_workers)
+        if name == "locomotive":
+            q.add_argument("--no-sweep", action="store_true", help="skip the radius x friction x mass sweep")
         q.set_defaults(func=_runner(name))
 
 
 def _runner(name: str):
     def run(args: argparse.Namespace) -> int:
-        return {"resonance": _resonance, "adhesion": _adhesion}[name](args)
+        return {"resonance": _resonance, "adhesion": _adhesion, "locomotive": _locomotive}[name](args)
 
     return run
 
@@ -172,5 +183,40 @@ def _adhesion(args: argparse.Namespace) -> int:
     fa = rep.false_alarm
     print(f"false alarms: {fa['count']} in {fa['simulated_s']:.0f} s of normal running")
     print("criteria: " + ", ".join(f"{k} {'yes' if v else 'NO'}" for k, v in rep.criteria().items()))
+    print(f"report: {rep.report}  ({len(rep.figures)} figures, {rep.timing.get('total', 0):.0f} s)")
+    return 0
+
+
+def _locomotive(args: argparse.Namespace) -> int:
+    """``raildrive reproduce locomotive``; returns the exit code."""
+    study = importlib.import_module("raildrive.reproduce.locomotive")
+    params = params_from_args(args)
+    study.check_params(params)
+    rep = study.reproduce_locomotive(
+        params,
+        args.out,
+        quick=args.quick,
+        sweep=not args.no_sweep,
+        workers=args.workers,
+        dask_address=args.dask,
+        progress=args.progress,
+        log=None if args.json else _log,
+        command="raildrive reproduce locomotive" + (" --quick" if args.quick else ""),
+    )
+    if args.json:
+        print_json(rep.to_json())
+        return 0
+    c = rep.comparison
+    print(f"case: R {c.case.radius:g} m, cant {c.case.cant * 1e3:g} mm, {c.case.speed * 3.6:.1f} km/h, "
+          f"'{c.case.condition}' on the {c.case.rail} rail ({c.case.route})")
+    for run in (c.standard, c.improved):
+        v = run.values
+        rt = v["reaction_time_s"]
+        print(f"{run.name:9s}: axle {v['oscillating_axle']}, reacts {'never' if rt is None else f'{rt:.2f} s'} "
+              f"after the zone ({v['trigger'] or 'no trigger'}), peak twist {v['peak_axle_torsion_rad'] * 1e3:.3f} "
+              f"mrad, peak axle torque {v['peak_axle_torque_nm'] / 1e3:.1f} kN·m, effort withheld "
+              f"{v['tractive_effort_loss_n_s'] / 1e3:.1f} kN·s")
+    adv = c.reaction_advance_s
+    print(f"reaction advance {'–' if adv is None else f'{adv:.2f} s'}, amplitude ratio {c.amplitude_ratio:.2f}")
     print(f"report: {rep.report}  ({len(rep.figures)} figures, {rep.timing.get('total', 0):.0f} s)")
     return 0
