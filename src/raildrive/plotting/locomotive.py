@@ -13,19 +13,6 @@ AXLES = (1, 2, 3, 4)
 COLORS = {"standard": "tab:red", "improved": "tab:blue"}
 
 
-def _panel_signals(run: Any, axle: int) -> dict[str, Any]:
-    from ..analysis.detector import controller_samples
-    from ..reproduce.adhesion_signals import oscillation_signals
-    from ..reproduce.locomotive import AxleView
-
-    view = AxleView(run.result, axle)
-    sig = oscillation_signals(view, run.params)
-    t_lim = run.result.time_of(f"M_lim_{axle}")
-    t_c, env = controller_samples(view, run.params, name="i_1q_envelope")
-    return {"sig": sig, "t_lim": t_lim, "M_lim": run.result[f"M_lim_{axle}"], "M_e": run.result[f"M_e_{axle}"],
-            "t_c": t_c, "env": env}
-
-
 def plot_fig22(comp: Any, path: str | Path) -> Path:
     """Per axle (rows): the axle twist (high-passed), the motor torque and its limit, ``i_1q`` (high-passed) with
     the detector's envelope and threshold; standard (red) and improved (blue) protection."""
@@ -36,13 +23,13 @@ def plot_fig22(comp: Any, path: str | Path) -> Path:
     thr = comp.improved.params.detector.threshold
     for i, a in enumerate(AXLES):
         for run in (comp.standard, comp.improved):
-            s = _panel_signals(run, a)
+            s = run.panels[a]
             c = COLORS[run.name]
-            axes[i, 0].plot(s["sig"].t, s["sig"].twist_hp * 1e3, color=c, lw=0.5, label=run.name)
-            axes[i, 1].plot(s["t_lim"], s["M_e"] * 1e-3, color=c, lw=0.3, alpha=0.5)
-            axes[i, 1].plot(s["t_lim"], s["M_lim"] * 1e-3, color=c, lw=1.2, label=f"{run.name}: limit")
-            axes[i, 2].plot(s["sig"].t, s["sig"].iq_hp, color=c, lw=0.4, alpha=0.6)
-            axes[i, 2].plot(s["t_c"], s["env"], color=c, lw=1.2, label=f"{run.name}: detector envelope")
+            axes[i, 0].plot(s["t"], s["twist_hp"] * 1e3, color=c, lw=0.5, label=run.name)
+            axes[i, 1].plot(s["t_out"], s["M_e"] * 1e-3, color=c, lw=0.3, alpha=0.5)
+            axes[i, 1].plot(s["t_out"], s["M_lim"] * 1e-3, color=c, lw=1.2, label=f"{run.name}: limit")
+            axes[i, 2].plot(s["t"], s["iq_hp"], color=c, lw=0.4, alpha=0.6)
+            axes[i, 2].plot(s["t_c"], s["envelope"], color=c, lw=1.2, label=f"{run.name}: detector envelope")
         axes[i, 2].axhline(thr, color="k", ls="--", lw=0.8, label="threshold")
         axes[i, 2].set_ylim(-3 * thr, 3 * thr)
         t_ev = comp.standard.values["event_s"] if a == comp.standard.focus else None
@@ -95,16 +82,15 @@ def plot_all_axles(both: dict[str, Any], path: str | Path) -> Path:
 
     fig = Figure(figsize=(11, 8), layout="constrained")
     ax = fig.subplots(3, 1, sharex=True)
-    for name, (r, _p) in both["_results"].items():
+    for name, s in both["_series"].items():
         c = COLORS[name]
-        t = r.time
-        ax[0].plot(t, (r["v_ref_1"] - r["v"]), color=c, label=f"{name}: reference - true speed")
+        t = s["t"]
+        ax[0].plot(t, s["reference_error"], color=c, label=f"{name}: reference - true speed")
         for a in AXLES:
-            k = _p.vehicle.wheel_radius / _p.drivetrain.gear_ratio
-            ax[1].plot(t, r[f"omega_R_{a}"] * k - r["v"], color=c, lw=0.5, alpha=0.4 + 0.15 * a)
-            ax[2].plot(t, r[f"M_lim_{a}"] * 1e-3, color=c, lw=0.8)
+            ax[1].plot(t, s["wheel_slip"][a], color=c, lw=0.5, alpha=0.4 + 0.15 * a)
+            ax[2].plot(t, s["M_lim"][a] * 1e-3, color=c, lw=0.8)
     ax[0].set_ylabel("m/s")
-    ax[1].set_ylabel("wheel speed - true speed (m/s)")
+    ax[1].set_ylabel("rotor's wheel speed - true speed (m/s)")
     ax[2].set_ylabel("torque limit (kN·m)")
     ax[2].set_xlabel("time (s)")
     for x in ax:

@@ -13,28 +13,63 @@ def _s(x: Any, spec: str = ".2f", unit: str = " s") -> str:
     return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{x:{spec}}{unit}"
 
 
-def verdicts(rep: Any) -> dict[str, bool | None]:
-    """The study's claims, judged on this run (None where the run cannot say)."""
-    c = rep.comparison
+def _finite(x: Any) -> bool:
+    return x is not None and math.isfinite(x)
+
+
+def verdicts(c: Any) -> dict[str, bool | None]:
+    """The study's claims, judged on one comparison of this run (None where the run cannot say)."""
     adv = c.reaction_advance_s
     ratio = c.amplitude_ratio
     std, imp = c.standard.values, c.improved.values
+    earlier = adv > 0.0 if adv is not None else (True if imp["reaction_time_s"] is not None else None)
     return {
-        "a wheelset self-excites (axle amplitude above 0.1 mrad before the first cut)":
-            std["oscillation_start_s"] is not None and (not std["torque_cuts_s"]
-                                                        or std["oscillation_start_s"] < std["torque_cuts_s"][0]),
-        "the improved protection reacts earlier": None if adv is None else adv > 0.0,
+        "a wheelset self-excites (axle amplitude above 0.1 mrad before any cut)":
+            std["peak_torsion_before_cut_rad"] > 1e-4,
+        "the standard protection reacts": std["reaction_time_s"] is not None,
+        "the improved protection reacts earlier": earlier,
         "the improved protection reacts 0.1-0.3 s earlier (study: about 0.2 s)": None if adv is None else
             0.1 <= adv <= 0.3,
         "the improved protection keeps the amplitude at 10-30 % of the standard's (study: about 20 %)":
             None if not math.isfinite(ratio) else 0.1 <= ratio <= 0.3,
+        "the improved protection shortens the oscillation":
+            imp["oscillation_duration_s"] < std["oscillation_duration_s"],
         "the current detector triggers the improved run's cut": imp["trigger"] == "current detector",
     }
 
 
+def _comparison(md: Markdown, c: Any) -> None:
+    std, imp = c.standard.values, c.improved.values
+
+    def both(key: str, spec: str = ".2f", unit: str = " s", scale: float = 1.0) -> list[str]:
+        return [_s(None if v[key] is None else v[key] * scale, spec, unit) for v in (std, imp)]
+
+    rows = [
+        ["oscillating axle", "one wheelset", f"axle {std['oscillating_axle']}", f"axle {imp['oscillating_axle']}"],
+        ["axle reaches the zone", "(15 s: friction change)", *both("event_s")],
+        ["oscillation start (0.1 mrad)", "15.5 s", *both("oscillation_start_s")],
+        ["oscillation end", "17.75 s", *both("oscillation_end_s")],
+        ["oscillation above 0.1 mrad", "2.25 s", *both("oscillation_duration_s")],
+        ["reaction after the zone", "≈ 2 s", *both("reaction_time_s")],
+        ["trigger", "slip / current", fmt(std["trigger"]), fmt(imp["trigger"])],
+        ["peak axle-twist amplitude", "–", *both("peak_axle_torsion_rad", ".3f", " mrad", 1e3)],
+        ["of it before the first cut (self-excited)", "–", *both("peak_torsion_before_cut_rad", ".3f", " mrad", 1e3)],
+        ["peak axle torque", "–", *both("peak_axle_torque_nm", ".1f", " kN·m", 1e-3)],
+        ["detector envelope before the first cut", "–",
+         *[f"{v['detector_envelope_before_cut_a']:.2f} A (threshold {v['detector_threshold_a']:g} A)"
+           for v in (std, imp)]],
+        ["tractive effort withheld", "–", *both("tractive_effort_loss_n_s", ".1f", " kN·s", 1e-3)],
+        ["reaction advance (improved)", "≈ 0.2 s", _s(c.reaction_advance_s), ""],
+        ["amplitude ratio improved / standard", "≈ 20 %", _s(c.amplitude_ratio * 100, ".0f", " %"), ""],
+    ]
+    md.table(["quantity", "study", "standard", "improved"], rows)
+    md.paragraph("Verdicts (from this run):")
+    md.bullets(f"{k}: **{'–' if v is None else ('yes' if v else 'no')}**" for k, v in verdicts(c).items())
+
+
 def write_report(rep: Any, path: str | Path) -> Path:
     c = rep.comparison
-    std, imp = c.standard.values, c.improved.values
+    std = c.standard.values
     case = c.case
     md = Markdown()
     md.heading("The study's Fig. 22 on the locomotive in a curve: standard against improved anti-slip protection")
@@ -43,38 +78,22 @@ def write_report(rep: Any, path: str | Path) -> Path:
     md.paragraph(
         f"Route `{case.route}`: radius {case.radius:g} m, cant {case.cant * 1e3:g} mm, "
         f"{case.speed * 3.6:.1f} km/h (the speed at 100 mm cant deficiency), '{case.condition}' on the "
-        f"{case.rail} rail from {case.zone_start:g} m; the locomotive-adhesion-loss train (2080 t on 10 per "
-        f"mille, 8 kN·m per drive), axle 1 at {case.route_start:.1f} m at t = 0. No wheel load or friction is "
-        "typed in: loads, attitude and creepages come from the curve, the friction from the route's zone.")
-    md.heading("Study against raildrive", 2)
-    rows = [
-        ["oscillating axle", "one wheelset", f"axle {std['oscillating_axle']}", f"axle {imp['oscillating_axle']}"],
-        ["axle reaches the zone", "(15 s: friction change)", _s(std["event_s"]), _s(imp["event_s"])],
-        ["oscillation start (0.1 mrad)", "15.5 s", _s(std["oscillation_start_s"]), _s(imp["oscillation_start_s"])],
-        ["oscillation end", "17.75 s", _s(std["oscillation_end_s"]), _s(imp["oscillation_end_s"])],
-        ["oscillation above 0.1 mrad", "2.25 s", _s(std["oscillation_duration_s"]),
-         _s(imp["oscillation_duration_s"])],
-        ["reaction after the zone", "≈ 2 s", _s(std["reaction_time_s"]), _s(imp["reaction_time_s"])],
-        ["trigger", "slip / current", fmt(std["trigger"]), fmt(imp["trigger"])],
-        ["peak axle-twist amplitude", "–", _s(std["peak_axle_torsion_rad"] * 1e3, ".3f", " mrad"),
-         _s(imp["peak_axle_torsion_rad"] * 1e3, ".3f", " mrad")],
-        ["peak axle torque", "–", _s(std["peak_axle_torque_nm"] * 1e-3, ".1f", " kN·m"),
-         _s(imp["peak_axle_torque_nm"] * 1e-3, ".1f", " kN·m")],
-        ["tractive effort withheld", "–", _s(std["tractive_effort_loss_n_s"] * 1e-3, ".1f", " kN·s"),
-         _s(imp["tractive_effort_loss_n_s"] * 1e-3, ".1f", " kN·s")],
-        ["reaction advance (improved)", "≈ 0.2 s", _s(c.reaction_advance_s), ""],
-        ["amplitude ratio improved / standard", "≈ 20 %", _s(c.amplitude_ratio * 100, ".0f", " %"), ""],
-    ]
-    md.table(["quantity", "study", "standard", "improved"], rows)
-    md.heading("Verdicts (from this run)", 2)
-    md.bullets(f"{k}: **{'–' if v is None else ('yes' if v else 'no')}**" for k, v in verdicts(rep).items())
+        f"{case.rail} rail from {case.zone_start:g} m; 8 kN·m per drive on 10 per mille, axle 1 at "
+        f"{case.route_start:.1f} m at t = 0. No wheel load or friction is typed in: loads, attitude and "
+        "creepages come from the curve, the friction from the route's zone.")
+    md.heading(f"Study against raildrive: {c.trailing_mass / 1e3:g} t train", 2)
+    _comparison(md, c)
     md.paragraph(
         "Amplitudes are the Hilbert envelope of the axle twist (k_A) in the detector's band; the oscillation start "
         "is where it first passes 0.1 mrad after the axle reaches the zone, its end where it has died out after "
-        "the first torque cut. Reaction = the first torque cut on that axle after it reaches the zone. "
-        "Tractive effort withheld = sum over the axles of the integral of (request - torque limit) i / r after "
-        "axle 1 reaches the zone.")
-    md.heading("Per axle (standard run)", 2)
+        "the first torque cut (the end of the record if it never does). Reaction = the first torque cut on that "
+        "axle after it reaches the zone. Tractive effort withheld = sum over the axles of the integral of "
+        "(request - torque limit) i / r after axle 1 reaches the zone.")
+    md.image("fig22-locomotive.png", "Fig. 22 on the locomotive")
+    h = rep.heavy
+    md.heading(f"The same with a {h.trailing_mass / 1e3:g} t train", 2)
+    _comparison(md, h)
+    md.heading(f"Per axle (standard run, {c.trailing_mass / 1e3:g} t train)", 2)
     md.table(
         ["axle", "reaches zone", "min wheel load", "in protection", "peak axle torque", "peak twist",
          "slip W1 / W2 (median)", "mu W1 / W2 (median)", "angle of attack", "cuts"],
@@ -85,7 +104,6 @@ def write_report(rep: Any, path: str | Path) -> Path:
           f"{a['median_mu_W1']:.3f} / {a['median_mu_W2']:.3f}", _s(a["angle_of_attack_rad"] * 1e3, ".2f", " mrad"),
           ", ".join(f"{x:.2f}" for x in a["torque_cuts_s"]) or "–"]
          for a in c.standard.axles])
-    md.image("fig22-locomotive.png", "Fig. 22 on the locomotive")
     md.image("run-overview.png", "slip, wheel loads and speeds")
     b = rep.all_axles
     md.heading("All axles slip together (leaf film on both rails over the arc)", 2)
@@ -120,11 +138,11 @@ def write_report(rep: Any, path: str | Path) -> Path:
                   for r in sorted(rep.sweep["cases"], key=lambda r: (r["radius_m"], r["condition"],
                                                                      r["trailing_mass_t"], r["protection"]))])
         dry = [r for r in rep.sweep["cases"] if r["condition"] == "dry"]
-        fa_c = sum(1 for r in dry if math.isfinite(r["detection:current"]))
-        fa_s = sum(1 for r in dry if math.isfinite(r["detection:standard"]))
+        fa_c = sum(1 for r in dry if _finite(r["detection:current"]))
+        fa_s = sum(1 for r in dry if _finite(r["detection:standard"]))
         helps = [r for r in rep.sweep["cases"] if r["protection"] == "improved"
-                 and math.isfinite(r["detection:current"])
-                 and (not math.isfinite(r["detection:standard"]) or r["detection:current"] < r["detection:standard"])]
+                 and _finite(r["detection:current"])
+                 and (not _finite(r["detection:standard"]) or r["detection:current"] < r["detection:standard"])]
         md.paragraph(f"False alarms on dry rail in the curve with irregularity: current detector {fa_c} of "
                      f"{len(dry)} dry runs, standard protection {fa_s} of {len(dry)}. Cases where the current "
                      f"detector detects before the standard criteria: {len(helps)}.")

@@ -23,15 +23,14 @@ import json
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..analysis.detector import controller_samples
 from ..errors import InputError
 from ..io._atomic import write_text_atomic
-from ..io.jsonsafe import json_safe
 from ..parameters import DriveParams, with_overrides
 from .adhesion_signals import (
     DURATION_LEVEL,
@@ -42,6 +41,16 @@ from .adhesion_signals import (
     peaks,
     reaction_time,
     torque_cuts,
+)
+from .locomotive_record import (
+    AXLES,
+    FIGURES,
+    STUDY,
+    AxleView,
+    Comparison,
+    LocomotiveReproduction,
+    ProtectionRun,
+    RouteCase,
 )
 
 __all__ = [
@@ -63,11 +72,13 @@ __all__ = [
 #: The study-like route (shipped, ``src/raildrive/track/library``) and the scenario whose train and torque it runs.
 ROUTE = "curve-300m-leaves"
 SCENARIO = "locomotive-adhesion-loss"
-AXLES = (1, 2, 3, 4)
 #: Simulated time of the comparison (full run, --quick) (s).
 DURATION_S = (20.0, 8.0)
 #: Simulated time of the all-axles case (full, quick) (s).
 ALL_AXLES_S = (10.0, 5.0)
+#: Length over which the leaf film builds up in the all-axles case (m): the longest ramp a route allows, a slow
+#: onset, the harder case for a slip-velocity criterion against the slowest axle.
+ALL_AXLES_RAMP_M = 50.0
 #: Time before axle 1 reaches the friction zone at which the run starts (s).
 LEAD_S = 2.0
 #: Output rate: twice the control rate of the default set (1450 Hz), an integer multiple as the controller's
@@ -80,22 +91,6 @@ SPEED_MAX = 86.0 / 3.6
 #: Half the distance between the rails' running lines used for the cant (m).
 CANT_BASE = 1.5
 G = 9.81
-
-#: The study's Sect. 3.3 / Fig. 22 (text).
-STUDY = {
-    "oscillation_start_s": 15.5,
-    "oscillation_end_s": 17.75,
-    "reaction_advance_s": 0.2,
-    "amplitude_ratio": 0.2,
-}
-
-FIGURES = {
-    "fig22": "fig22-locomotive.png",
-    "overview": "run-overview.png",
-    "all_axles": "all-axles-slip.png",
-    "sweep": "sweep.png",
-}
-
 
 def check_params(params: DriveParams) -> None:
     """The set must know the route's friction condition and a locomotive (raises InputError)."""
@@ -115,82 +110,7 @@ def line_speed(radius: float, cant: float) -> float:
     return min(SPEED_MAX, math.sqrt(G * radius * (cant + CANT_DEFICIENCY_MAX) / CANT_BASE))
 
 
-# -- one axle of a locomotive run as a single-drive record ----------------------------------------------------------
-
-
-class AxleView:
-    """One axle of a locomotive :class:`~raildrive.simulation.result.Result`, named as a single drive's record.
-
-    ``view["twist_axle"]`` is ``result["twist_axle_<axle>"]``, so the single wheelset's analysis
-    (:mod:`raildrive.reproduce.adhesion_signals`) reads one axle of the locomotive unchanged.
-    """
-
-    def __init__(self, result: Any, axle: int) -> None:
-        self.result = result
-        self.axle = int(axle)
-        md = result.metadata
-        i = self.axle - 1
-        self.metadata = {
-            "antislip_first_detection_s": (md.get("antislip_first_detection_per_axle_s") or [None] * 4)[i],
-            "detector_first_detection_s": (md.get("detector_first_detection_per_axle_s") or [None] * 4)[i],
-        }
-
-    def _name(self, name: str) -> str:
-        return f"{name}_{self.axle}"
-
-    def __getitem__(self, name: str) -> np.ndarray:
-        return self.result[self._name(name)]
-
-    def __contains__(self, name: object) -> bool:
-        return isinstance(name, str) and self._name(name) in self.result
-
-    def time_of(self, name: str, *, fast: bool = False) -> np.ndarray:
-        return self.result.time_of(self._name(name), fast=fast)
-
-
 # -- the scenario on a route ---------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class RouteCase:
-    """The curve and friction zone a run is measured against.
-
-    Attributes
-    ----------
-    route : str
-        Shipped route name or file.
-    radius, cant : float
-        Radius (m) and cant (m) of the route's first curve.
-    speed : float
-        Running speed (m/s), :func:`line_speed`.
-    zone_start : float
-        Start of the first friction zone (m along the route).
-    route_start : float
-        Position of axle 1 at t = 0 (m).
-    condition, rail : str
-        The zone's condition and rail(s).
-    """
-
-    route: str
-    radius: float
-    cant: float
-    speed: float
-    zone_start: float
-    route_start: float
-    condition: str
-    rail: str
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "radius_m": self.radius,
-            "cant_m": self.cant,
-            "speed_kmh": self.speed * 3.6,
-            "route": self.route,
-            "friction_condition": self.condition,
-            "friction_rail": self.rail,
-            "zone_start_m": self.zone_start,
-            "route_start_m": self.route_start,
-        }
 
 
 def route_case(route: Any, name: str, lead_s: float = LEAD_S) -> RouteCase:
@@ -203,13 +123,16 @@ def route_case(route: Any, name: str, lead_s: float = LEAD_S) -> RouteCase:
                      z.condition, z.rail)
 
 
-#: The scenario's train (kg): 2080 t, steady full-torque running on 10 per mille.
-TRAILING_MASS = 2080000.0
+#: The train of the comparison (kg): 1040 t, which the locomotive's 217 kN accelerate at about 0.09 m/s² on
+#: 10 per mille; and the scenario file's 2080 t (steady full-torque running there), the second comparison.
+TRAILING_MASS = 1040000.0
+HEAVY_TRAIN = 2080000.0
 
 
 def route_scenario(case: RouteCase, duration: float, route_file: str | None = None,
                    trailing_mass: float = TRAILING_MASS) -> Any:
-    """The locomotive-adhesion-loss train on the route (no friction events: the route's zones act)."""
+    """The locomotive-adhesion-loss scenario (8 kN·m per drive, at speed) on the route with a train of
+    ``trailing_mass`` kg; no friction events: the route's zones act."""
     from ..scenarios import load_scenario
 
     return load_scenario(SCENARIO, {
@@ -220,8 +143,8 @@ def route_scenario(case: RouteCase, duration: float, route_file: str | None = No
         "route": route_file or case.route,
         "route_start": case.route_start,
         "outputs.rate": OUTPUT_RATE,
-        # the train of the scenario, nothing else of its [parameters]: the friction is the set's (the scenario's
-        # own contaminated mu_0 is for its typed-in event on straight track)
+        # the train, nothing else of the scenario's [parameters]: the friction is the set's (the scenario's own
+        # contaminated mu_0 is for its typed-in event on straight track)
         "parameters": {"locomotive.trailing_mass": float(trailing_mass)},
     })
 
@@ -237,29 +160,6 @@ def zone_times(result: Any, zone_start: float) -> dict[int, float]:
 
 
 # -- one protection's run -----------------------------------------------------------------------------------------
-
-
-@dataclass(eq=False)
-class ProtectionRun:
-    """One run (standard, or improved) and what is measured on it.
-
-    ``focus`` is the oscillating axle; ``signals`` its oscillation channels; times are run times (s) unless
-    named ``..._after_event``.
-    """
-
-    name: str
-    result: Any
-    params: DriveParams
-    case: RouteCase
-    focus: int
-    t_event: float
-    signals: OscillationSignals
-    values: dict[str, Any]
-    axles: list[dict[str, Any]]
-    cuts: dict[int, list[float]] = field(default_factory=dict)
-
-    def to_json(self) -> dict[str, Any]:
-        return dict(self.values)
 
 
 def _in_protection(result: Any, params: DriveParams, axle: int, t_from: float) -> float:
@@ -301,6 +201,15 @@ def _first_until(sig: OscillationSignals, cuts: list[float], t_event: float) -> 
     if gone.size and (until is None or sig.t[gone[0]] < until):
         until = float(sig.t[gone[0]])
     return until
+
+
+def _envelope_before(result: Any, params: DriveParams, axle: int, t_from: float, cuts: list[float]) -> float:
+    """Largest value of the detector's own envelope (``i_1q_envelope``) from ``t_from`` to the first cut (A)."""
+    t = np.asarray(result.time_of(f"i_1q_envelope_{axle}"), dtype=float)
+    x = np.asarray(result[f"i_1q_envelope_{axle}"], dtype=float)
+    t_to = cuts[0] if cuts else t[-1] + 1.0
+    sel = (t >= t_from) & (t < t_to)
+    return float(x[sel].max()) if sel.any() else 0.0
 
 
 def measure_run(name: str, result: Any, params: DriveParams, case: RouteCase, torque_request: float,
@@ -354,6 +263,11 @@ def measure_run(name: str, result: Any, params: DriveParams, case: RouteCase, to
         "twist_at_reaction_rad": None if react is None else float(np.interp(react, sig.t, sig.twist_env)),
         "mean_tractive_effort_n": mean_tractive_effort(result, events[1]),
         "simulated_s": float(result.time[-1]),
+        # what the current detector saw before the first cut (its own envelope, A) against its threshold
+        "detector_envelope_before_cut_a": _envelope_before(result, params, focus, t_event, fc),
+        "detector_threshold_a": float(params.detector.threshold),
+        # the self-excited part: the largest amplitude before the first cut (the cut's own transient excluded)
+        "peak_torsion_before_cut_rad": float(sig.twist_env[sel & (sig.t < (fc[0] if fc else np.inf))].max()),
     }
     axles = []
     for a in AXLES:
@@ -382,7 +296,14 @@ def measure_run(name: str, result: Any, params: DriveParams, case: RouteCase, to
             "first_detection_current_s": (result.metadata.get("detector_first_detection_per_axle_s")
                                           or [None] * 4)[a - 1],
         })
-    return ProtectionRun(name, result, params, case, focus, t_event, sig, values, axles, cuts)
+    panels = {}
+    for a in AXLES:
+        view_a = AxleView(result, a)
+        sa = sig if a == focus else oscillation_signals(view_a, params)
+        t_c, env = controller_samples(view_a, params, name="i_1q_envelope")
+        panels[a] = {"t": sa.t, "twist_hp": sa.twist_hp, "iq_hp": sa.iq_hp, "t_c": t_c, "envelope": env,
+                     "t_out": result.time_of(f"M_lim_{a}"), "M_lim": result[f"M_lim_{a}"], "M_e": result[f"M_e_{a}"]}
+    return ProtectionRun(name, result, params, case, focus, t_event, sig, values, axles, cuts, panels)
 
 
 def protection_params(params: DriveParams, improved: bool) -> DriveParams:
@@ -405,46 +326,27 @@ def run_on_route(params: DriveParams, scenario: Any, improved: bool) -> tuple[An
     return result, resolve(p, scenario)
 
 
-@dataclass(eq=False)
-class Comparison:
-    """Standard and improved protection on one route case."""
-
-    case: RouteCase
-    standard: ProtectionRun
-    improved: ProtectionRun
-
-    @property
-    def reaction_advance_s(self) -> float | None:
-        a, b = self.standard.values["reaction_time_s"], self.improved.values["reaction_time_s"]
-        return None if a is None or b is None else a - b
-
-    @property
-    def amplitude_ratio(self) -> float:
-        a, b = self.standard.values["peak_axle_torsion_rad"], self.improved.values["peak_axle_torsion_rad"]
-        return b / a if a > 0 else math.nan
-
-
 def compare_on_route(params: DriveParams, case: RouteCase, duration: float,
-                     route_file: str | None = None) -> Comparison:
+                     route_file: str | None = None, trailing_mass: float = TRAILING_MASS) -> Comparison:
     """Both protections on the case; the improved run is measured on the standard run's oscillating axle."""
-    scenario = route_scenario(case, duration, route_file)
+    scenario = route_scenario(case, duration, route_file, trailing_mass)
     torque = float(scenario.torque_request)
     r_s, p_s = run_on_route(params, scenario, improved=False)
     std = measure_run("standard", r_s, p_s, case, torque)
     r_i, p_i = run_on_route(params, scenario, improved=True)
     imp = measure_run("improved", r_i, p_i, case, torque, focus=std.focus)
-    return Comparison(case, std, imp)
+    return Comparison(case, std, imp, float(trailing_mass))
 
 
 # -- all axles slip together ----------------------------------------------------------------------------------------
 
 
-def all_axles_case(params: DriveParams, duration: float) -> dict[str, Any]:
+def all_axles_case(params: DriveParams, duration: float, ramp: float | None = None) -> dict[str, Any]:
     """The leaf film on both rails over the whole arc: the minimum-speed reference follows the slipping axles.
 
     Returns, per protection: the largest error of the reference speed against the true speed, the largest slip
     velocity of each axle against the true speed, each axle's first detection by each criterion and the
-    protection's tractive-effort loss; both runs keep their records for the figure under ``"_results"``.
+    protection's tractive-effort loss; the figure's channels under ``"_series"``.
     """
     from ..track import load_route
 
@@ -452,13 +354,13 @@ def all_axles_case(params: DriveParams, duration: float) -> dict[str, Any]:
     c = route.curves[0]
     arc_start = c.start + c.entry_transition
     arc_end = arc_start + c.arc
-    ramp = route.friction[0].ramp
+    ramp = route.friction[0].ramp if ramp is None else float(ramp)
     z0 = arc_start + 10.0
     case = RouteCase(ROUTE, float(c.radius), float(c.cant), line_speed(c.radius, c.cant), z0,
                      z0 - LEAD_S * line_speed(c.radius, c.cant), "contaminated", "both")
     overrides = {"friction": [{"start": z0, "end": arc_end - ramp, "rail": "both", "condition": "contaminated",
                                "ramp": ramp}]}
-    out: dict[str, Any] = {"case": case.to_json(), "_results": {}}
+    out: dict[str, Any] = {"case": case.to_json(), "_series": {}}
     import tempfile
 
     from ..track.loader import _read
@@ -499,43 +401,13 @@ def all_axles_case(params: DriveParams, duration: float) -> dict[str, Any]:
                     str(a): float(oscillation_signals(AxleView(r, a), p).twist_env.max()) for a in AXLES},
                 "zone_reached_s": {str(a): ev[a] for a in AXLES},
             }
-            out["_results"][name] = (r, p)
+            out["_series"][name] = {"t": t, "reference_error": ref - v,
+                                    "wheel_slip": {a: true_slip[a] for a in AXLES},
+                                    "M_lim": {a: np.asarray(r[f"M_lim_{a}"]) for a in AXLES}}
     return out
 
 
 # -- the whole run ----------------------------------------------------------------------------------------------------
-
-
-@dataclass(eq=False)
-class LocomotiveReproduction:
-    """Everything ``raildrive reproduce locomotive`` measured; :meth:`to_json` is ``summary.json``."""
-
-    comparison: Comparison
-    all_axles: dict[str, Any]
-    sweep: dict[str, Any] | None
-    out_dir: Path
-    report: Path
-    figures: list[Path]
-    timing: dict[str, float]
-    quick: bool
-    command: str
-
-    def to_json(self) -> dict[str, Any]:
-        c = self.comparison
-        return json_safe({
-            "case": c.case.to_json(),
-            "standard": c.standard.to_json(),
-            "improved": c.improved.to_json(),
-            "reaction_advance_s": c.reaction_advance_s,
-            "amplitude_ratio": c.amplitude_ratio,
-            "axles": c.standard.axles,
-            "axles_improved": c.improved.axles,
-            "study": STUDY,
-            "all_axles": {k: v for k, v in self.all_axles.items() if not k.startswith("_")},
-            "sweep": self.sweep,
-            "quick": self.quick,
-            "timing_s": self.timing,
-        })
 
 
 def reproduce_locomotive(
@@ -565,12 +437,14 @@ def reproduce_locomotive(
     t0 = time.perf_counter()
     case = route_case(load_route(ROUTE), ROUTE)
     say(f"comparison on {ROUTE}: R {case.radius:g} m, cant {case.cant * 1e3:g} mm, {case.speed * 3.6:.1f} km/h, "
-        f"{DURATION_S[quick]:g} s per protection")
+        f"{TRAILING_MASS / 1e3:g} t train, {DURATION_S[quick]:g} s per protection")
     comp = compare_on_route(params, case, DURATION_S[quick])
+    say(f"the same with a {HEAVY_TRAIN / 1e3:g} t train")
+    heavy = compare_on_route(params, case, DURATION_S[quick], trailing_mass=HEAVY_TRAIN)
     timing["comparison"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     say(f"all axles slipping (leaf film on both rails), {ALL_AXLES_S[quick]:g} s per protection")
-    both = all_axles_case(params, ALL_AXLES_S[quick])
+    both = all_axles_case(params, ALL_AXLES_S[quick], ramp=ALL_AXLES_RAMP_M)
     timing["all_axles"] = time.perf_counter() - t1
     sweep_rec = None
     if sweep:
@@ -587,7 +461,7 @@ def reproduce_locomotive(
     if sweep_rec is not None:
         figures.append(plot_sweep(sweep_rec, out / FIGURES["sweep"]))
     timing["total"] = time.perf_counter() - t0
-    rep = LocomotiveReproduction(comp, both, sweep_rec, out, out / "report.md", figures, timing, quick, command)
+    rep = LocomotiveReproduction(comp, heavy, both, sweep_rec, out, out / "report.md", figures, timing, quick, command)
     write_report(rep, rep.report)
     write_text_atomic(out / "summary.json", json.dumps(rep.to_json(), indent=2) + "\n")
     return rep

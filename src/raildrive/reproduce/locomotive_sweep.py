@@ -31,11 +31,11 @@ from ..parameters import DriveParams
 from ..sweeps import register_evaluator
 
 #: Grid (full, quick): radii (m), friction conditions of the zone, train masses (kg).
-RADII = ((300.0, 400.0, 600.0), (300.0, 600.0))
+RADII = ((300.0, 400.0, 600.0), (300.0,))
 CONDITIONS = (("dry", "wet", "contaminated"), ("dry", "contaminated"))
 MASSES = ((1040000.0, 2080000.0), (2080000.0,))
 #: Simulated time per case (s) and lead before the zone (s).
-DURATION_S = (8.0, 6.0)
+DURATION_S = (8.0, 5.0)
 EVALUATOR = "locomotive-curve"
 
 
