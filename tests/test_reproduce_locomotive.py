@@ -85,11 +85,15 @@ def test_the_case_comes_from_the_route(quick):
     # rule of thumb for s = 1.5 m, g = 9.81), minus the cant
     deficiency_mm = 11.8 * c["speed_kmh"] ** 2 / c["radius_m"] - 1e3 * c["cant_m"]
     assert deficiency_mm == pytest.approx(100.0, abs=0.5)
-    # every axle reaches the zone when its recorded position passes the zone's start, d_a / V after axle 1
+    # every axle reaches the zone when the vehicle has run its distance d_a behind axle 1 further (the distance
+    # travelled x of the body, not the axles' own position channels); each of the two instants is the first output
+    # sample at or after the crossing (up to one sample of travel late), and an axle moves against the body by
+    # its suspension's longitudinal play (mm)
     r = rep.comparison.standard.result
-    d_a = np.array([a["zone_reached_s"] for a in d["axles"]]) - d["axles"][0]["zone_reached_s"]
+    times = np.array([a["zone_reached_s"] for a in d["axles"]])
+    travelled = np.interp(times, r.time, r["x"]) - np.interp(times[0], r.time, r["x"])
     spacing = np.asarray(rep.comparison.standard.params.locomotive.positions(), dtype=float)
-    assert d_a == pytest.approx(spacing / float(np.mean(r["v"])), abs=2.0 / study.OUTPUT_RATE + 1e-3)
+    assert travelled == pytest.approx(spacing, abs=2.0 * float(np.max(r["v"])) / study.OUTPUT_RATE + 2e-3)
     # the run starts LEAD_S before axle 1 reaches the zone
     assert d["axles"][0]["zone_reached_s"] == pytest.approx(study.LEAD_S, abs=0.02)
 
@@ -117,9 +121,9 @@ def test_verdicts_follow_the_recorded_protection_events(quick):
         if cuts[focus]:
             assert v["reaction_time_s"] == pytest.approx(cuts[focus][0] - ev, abs=1e-9)
             det = {"standard": v["first_detection_standard_s"], "current detector": v["first_detection_current_s"]}
-            # the cut is at the first detection, within one output sample
+            # the cut is at the first detection, within one output sample (the limit is recorded after it)
             assert min(x for x in det.values() if x is not None) == pytest.approx(cuts[focus][0],
-                                                                                  abs=1.0 / study.OUTPUT_RATE)
+                                                                                  abs=1.5 / study.OUTPUT_RATE)
             expected = "current detector" if det["current detector"] is not None and (
                 det["standard"] is None or det["current detector"] <= det["standard"] + 1e-9) else "standard"
             assert v["trigger"] == expected
