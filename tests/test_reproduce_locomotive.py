@@ -203,6 +203,22 @@ def test_all_axles_case_and_sweep_are_consistent(quick):
             # the current detector only monitors in the standard runs: it never cuts first there
             assert not (_finite(row["detection:current"]) and row["cuts:count"] > 0
                         and not _finite(row["detection:standard"]))
+    # the two runs of a case are the same until the first cut: where the improved run's detector fires first, the
+    # standard run's monitoring detector fires at the same instant (the quick grid holds such a case: R 300 m,
+    # leaf film, 1040 t)
+    key = ("radius_m", "condition", "trailing_mass_t")
+    pairs = {}
+    for row in s["cases"]:
+        pairs.setdefault(tuple(row[k] for k in key), {})[row["protection"]] = row
+    first_by_current = 0
+    for pair in pairs.values():
+        imp, std = pair["improved"], pair["standard"]
+        if _finite(imp["detection:current"]) and not (_finite(imp["detection:standard"])
+                                                      and imp["detection:standard"] < imp["detection:current"]):
+            first_by_current += 1
+            assert std["detection:current"] == pytest.approx(imp["detection:current"], abs=1e-9)
+            assert imp["reaction:first"] == pytest.approx(imp["detection:current"], abs=2.0 / 1450.0)
+    assert first_by_current >= 1
 
 
 def test_axle_view_reads_one_axle_as_a_single_drive(quick):

@@ -43,7 +43,7 @@ STUDIES = {
         "curve-300m-leaves): standard against improved (current detector) protection, figures per axle, report.md "
         "with the study-vs-raildrive table; beyond the study: all axles slipping together and a sweep of curve "
         "radius x friction condition x train mass. Writes PNG figures, report.md and summary.json into --out.",
-        "8 s per protection instead of 20 s, a 1 x 2 x 1 sweep of 5 s runs",
+        "8 s per protection instead of 20 s, a 1 x 2 x 1 sweep of 7 s runs",
         0,
     ),
 }

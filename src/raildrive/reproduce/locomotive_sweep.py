@@ -33,9 +33,9 @@ from ..sweeps import register_evaluator
 #: Grid (full, quick): radii (m), friction conditions of the zone, train masses (kg).
 RADII = ((300.0, 400.0, 600.0), (300.0,))
 CONDITIONS = (("dry", "wet", "contaminated"), ("dry", "contaminated"))
-MASSES = ((1040000.0, 2080000.0), (2080000.0,))
+MASSES = ((1040000.0, 2080000.0), (1040000.0,))
 #: Simulated time per case (s) and lead before the zone (s).
-DURATION_S = (8.0, 5.0)
+DURATION_S = (8.0, 7.0)
 EVALUATOR = "locomotive-curve"
 
 
@@ -95,7 +95,7 @@ def evaluate_curve_case(
     from ..simulation import simulate
     from ..simulation.wheelset import resolve
     from ..track import load_route
-    from .locomotive import route_case, route_scenario
+    from .locomotive import protection_params, route_case, route_scenario
 
     if scenario is None:
         raise ValueError(f"the {EVALUATOR} evaluator needs a scenario")
@@ -104,6 +104,9 @@ def evaluate_curve_case(
     case = route_case(load_route(route_file), route_file)
     # the case's train (factor locomotive.trailing_mass) goes into the scenario, whose [parameters] win
     sc = route_scenario(case, float(nominal.duration), route_file, trailing_mass=params.locomotive.trailing_mass)
+    # the standard protection acting, the detector monitoring (standard) or acting too (improved): the case's
+    # detector.acts
+    params = protection_params(params, improved=params.detector.acts)
     result = simulate(params, sc)
     values = analyse_case(result, resolve(params, sc), case.zone_start, float(sc.torque_request))
     if result_path is not None:
