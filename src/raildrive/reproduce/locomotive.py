@@ -40,7 +40,6 @@ from .adhesion_signals import (
     oscillation_signals,
     peaks,
     reaction_time,
-    torque_cuts,
 )
 from .locomotive_record import (
     AXLES,
@@ -203,6 +202,23 @@ def _first_until(sig: OscillationSignals, cuts: list[float], t_event: float) -> 
     return until
 
 
+#: A fall of the torque limit by more than this fraction of the maximum torque within one sample is a cut (-):
+#: a cut takes 40 % at once (``antislip.cut_factor`` 0.6), a re-application raises the limit by 0.05 % per
+#: sample.
+CUT_STEP = 0.05
+
+
+def cut_instants(result: Any, params: DriveParams, axle: int, t_from: float) -> list[float]:
+    """Every torque cut of ``axle`` after ``t_from`` (s): the samples where ``M_lim`` falls by more than
+    ``CUT_STEP`` of the maximum torque, a cut during the re-application of an earlier one included (the single
+    wheelset's :func:`~raildrive.reproduce.adhesion_signals.torque_cuts` gives the starts of the intervals in
+    protection instead)."""
+    t = np.asarray(result.time_of(f"M_lim_{axle}"), dtype=float)
+    lim = np.asarray(result[f"M_lim_{axle}"], dtype=float)
+    k = np.flatnonzero(np.diff(lim) < -CUT_STEP * params.control.torque_max) + 1
+    return [float(t[j]) for j in k if t[j] >= t_from]
+
+
 def _envelope_before(result: Any, params: DriveParams, axle: int, t_from: float, cuts: list[float]) -> float:
     """Largest value of the detector's own envelope (``i_1q_envelope``) from ``t_from`` to the first cut (A)."""
     t = np.asarray(result.time_of(f"i_1q_envelope_{axle}"), dtype=float)
@@ -216,7 +232,7 @@ def measure_run(name: str, result: Any, params: DriveParams, case: RouteCase, to
                 focus: int | None = None) -> ProtectionRun:
     """Measure one run (see the module docstring); ``focus`` None picks the oscillating axle of this run."""
     events = zone_times(result, case.zone_start)
-    cuts = {a: torque_cuts(AxleView(result, a), params, events[a]) for a in AXLES if math.isfinite(events[a])}
+    cuts = {a: cut_instants(result, params, a, events[a]) for a in AXLES if math.isfinite(events[a])}
     if focus is None:
         first = {a: c[0] for a, c in cuts.items() if c}
         if first:
@@ -394,7 +410,7 @@ def all_axles_case(params: DriveParams, duration: float, ramp: float | None = No
                 "slip_vs_reference_max_m_s": {str(a): float(ref_slip[a][sel].max()) for a in AXLES},
                 "first_detection_standard_s": md.get("antislip_first_detection_per_axle_s"),
                 "first_detection_current_s": md.get("detector_first_detection_per_axle_s"),
-                "torque_cuts_s": {str(a): torque_cuts(AxleView(r, a), p, ev[a]) for a in AXLES},
+                "torque_cuts_s": {str(a): cut_instants(r, p, a, ev[a]) for a in AXLES},
                 "tractive_effort_loss_n_s": tractive_effort_loss(r, p, torque, ev[1]),
                 "mean_tractive_effort_n": mean_tractive_effort(r, ev[1]),
                 "peak_axle_torsion_rad": {

@@ -50,15 +50,23 @@ def _nan(x: float | None) -> float:
 
 def analyse_case(result: Any, params: DriveParams, zone_start: float, torque_request: float) -> dict[str, float]:
     """The metrics of one run (module docstring)."""
-    from .adhesion_signals import oscillation_signals, torque_cuts
-    from .locomotive import AXLES, AxleView, _in_protection, mean_tractive_effort, tractive_effort_loss, zone_times
+    from .adhesion_signals import oscillation_signals
+    from .locomotive import (
+        AXLES,
+        AxleView,
+        _in_protection,
+        cut_instants,
+        mean_tractive_effort,
+        tractive_effort_loss,
+        zone_times,
+    )
 
     ev = zone_times(result, zone_start)
     t1 = ev[1]
     md = result.metadata
     std = [x for x in (md.get("antislip_first_detection_per_axle_s") or []) if x is not None and x >= t1]
     cur = [x for x in (md.get("detector_first_detection_per_axle_s") or []) if x is not None and x >= t1]
-    cuts = [c for a in AXLES for c in torque_cuts(AxleView(result, a), params, ev[a])]
+    cuts = [c for a in AXLES for c in cut_instants(result, params, a, ev[a])]
     peak_t = 0.0
     for a in AXLES:
         sig = oscillation_signals(AxleView(result, a), params)
