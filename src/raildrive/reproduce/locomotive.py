@@ -219,6 +219,10 @@ def cut_instants(result: Any, params: DriveParams, axle: int, t_from: float) -> 
     return [float(t[j]) for j in k if t[j] >= t_from]
 
 
+def _max_or_zero(x: np.ndarray) -> float:
+    return float(x.max()) if x.size else 0.0
+
+
 def _envelope_before(result: Any, params: DriveParams, axle: int, t_from: float, cuts: list[float]) -> float:
     """Largest value of the detector's own envelope (``i_1q_envelope``) from ``t_from`` to the first cut (A)."""
     t = np.asarray(result.time_of(f"i_1q_envelope_{axle}"), dtype=float)
@@ -283,7 +287,7 @@ def measure_run(name: str, result: Any, params: DriveParams, case: RouteCase, to
         "detector_envelope_before_cut_a": _envelope_before(result, params, focus, t_event, fc),
         "detector_threshold_a": float(params.detector.threshold),
         # the self-excited part: the largest amplitude before the first cut (the cut's own transient excluded)
-        "peak_torsion_before_cut_rad": float(sig.twist_env[sel & (sig.t < (fc[0] if fc else np.inf))].max()),
+        "peak_torsion_before_cut_rad": _max_or_zero(sig.twist_env[sel & (sig.t < (fc[0] if fc else np.inf))]),
     }
     axles = []
     for a in AXLES:
