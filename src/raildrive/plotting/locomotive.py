@@ -10,6 +10,9 @@ import numpy as np
 from .timeseries import save_figure
 
 AXLES = (1, 2, 3, 4)
+#: Every n-th output sample drawn for the slow channels (motor torque ripple, slip, loads, speeds): 725 Hz at the
+#: reproduction's 2900 Hz, far above what the eye resolves on a 20 s axis.
+DECIMATE = 4
 COLORS = {"standard": "tab:red", "improved": "tab:blue"}
 
 
@@ -26,7 +29,7 @@ def plot_fig22(comp: Any, path: str | Path) -> Path:
             s = run.panels[a]
             c = COLORS[run.name]
             axes[i, 0].plot(s["t"], s["twist_hp"] * 1e3, color=c, lw=0.5, label=run.name)
-            axes[i, 1].plot(s["t_out"], s["M_e"] * 1e-3, color=c, lw=0.3, alpha=0.5)
+            axes[i, 1].plot(s["t_out"][::DECIMATE], s["M_e"][::DECIMATE] * 1e-3, color=c, lw=0.3, alpha=0.5)
             axes[i, 1].plot(s["t_out"], s["M_lim"] * 1e-3, color=c, lw=1.2, label=f"{run.name}: limit")
             axes[i, 2].plot(s["t"], s["iq_hp"], color=c, lw=0.4, alpha=0.6)
             axes[i, 2].plot(s["t_c"], s["envelope"], color=c, lw=1.2, label=f"{run.name}: detector envelope")
@@ -58,13 +61,14 @@ def plot_overview(comp: Any, path: str | Path) -> Path:
     r = comp.standard.result
     fig = Figure(figsize=(11, 8), layout="constrained")
     ax = fig.subplots(3, 1, sharex=True)
-    t = r.time
+    k = DECIMATE
+    t = r.time[::k]
     for a in AXLES:
-        ax[0].plot(t, r[f"slip_W1_{a}"], lw=0.7, label=f"axle {a} W1 (inner)")
-        ax[1].plot(t, r[f"Q_W1_{a}"] * 1e-3, lw=0.5, label=f"axle {a} W1")
-        ax[1].plot(t, r[f"Q_W2_{a}"] * 1e-3, lw=0.5, ls="--", label=f"axle {a} W2")
-    ax[2].plot(t, r["v"] * 3.6, "k", label="vehicle")
-    ax[2].plot(t, r["v_ref_1"] * 3.6, "tab:orange", lw=0.8, label="protection's reference")
+        ax[0].plot(t, r[f"slip_W1_{a}"][::k], lw=0.7, label=f"axle {a} W1 (inner)")
+        ax[1].plot(t, r[f"Q_W1_{a}"][::k] * 1e-3, lw=0.5, label=f"axle {a} W1")
+        ax[1].plot(t, r[f"Q_W2_{a}"][::k] * 1e-3, lw=0.5, ls="--", label=f"axle {a} W2")
+    ax[2].plot(t, r["v"][::k] * 3.6, "k", label="vehicle")
+    ax[2].plot(t, r["v_ref_1"][::k] * 3.6, "tab:orange", lw=0.8, label="protection's reference")
     ax[0].set_ylabel("slip velocity (m/s)")
     ax[1].set_ylabel("wheel load (kN)")
     ax[2].set_ylabel("speed (km/h)")
