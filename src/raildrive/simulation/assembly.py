@@ -18,6 +18,7 @@ from ..control import layout as cl
 from ..errors import ScenarioError
 from ..models.adhesion import pack_condition
 from ..models.drivetrain import chain_matrices
+from ..models.excitations import pack_excitations
 from ..models.motor import pack_motor
 from ..models.vehicle import pack_vehicle, pack_vehicle_values
 from ..parameters.drive import DriveParams
@@ -455,6 +456,7 @@ def assemble(params: DriveParams, scenario: Scenario,
         if scenario.route is not None:
             y0[layout.qpos] += _rail_rest(body_model, route, scenario)
         y0[layout.qvel] = np.where([n.startswith("x_") for n in body_model.dof_names], v0, 0.0)
+    xp, xs = pack_excitations(drives, scenario, pd)
     cg = np.zeros(cl.N_CG)
     cg[cl.CG_VREF] = v0
     cg[cl.CG_T] = -1.0
@@ -484,7 +486,7 @@ def assemble(params: DriveParams, scenario: Scenario,
                   sp_k=sp_k, sp_c=sp_c, wf=wf, iwh=iwh, pv=pv, ang_of=layout.ang_of, spd_of=layout.spd_of,
                   veh_v=layout.veh_v, veh_x=layout.veh_x, held=held, body=body, route=route)
     return KernelInputs(
-        y0=y0, layout=layout, plant=plant, control=Control(pc=pc, cs=cs, cg=cg),
+        y0=y0, layout=layout, plant=plant, control=Control(pc=pc, cs=cs, cg=cg, xp=xp, xs=xs),
         events=Events(tq_t=tq_t, tq_v=tq_v, tq_n=tq_n, fr_t=fr_t, fr_c=fr_c, fr_n=fr_n),
         solver=Solver(sv=sv, si=si), n_out=n_out, n_fast=n_fast, method=method, drives=drives,
         locomotive=locomotive, body_model=body_model, route=route_obj,

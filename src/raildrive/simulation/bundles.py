@@ -40,8 +40,9 @@ Body = namedtuple("Body", ["qpos", "qvel", "minv", "is_x", "e_dof", "e_b", "e_k"
                            "in_row", "in_val", "out_c0", "out_n", "out_idx", "out_val", "out_u", "q_ref", "rec"])
 
 #: The control: ``pc`` (D, N_PC) parameters and ``cs`` (D, N_CS) state of each drive's controller, ``cg``
-#: (N_CG) the state shared by the drives (the reference speed across the axles).
-Control = namedtuple("Control", ["pc", "cs", "cg"])
+#: (N_CG) the state shared by the drives (the reference speed across the axles); the electrical excitations'
+#: parameters ``xp`` (D, N_XP) and state ``xs`` (D, N_XS) (:mod:`raildrive.models.excitations`; zeros: all off).
+Control = namedtuple("Control", ["pc", "cs", "cg", "xp", "xs"])
 
 #: Scenario events as tables: per drive the torque request ``tq_t``, ``tq_v`` (D, n) with ``tq_n`` (D, int)
 #: entries in use; per wheel the Polach parameters ``fr_t`` (W, n), ``fr_c`` (W, n, 5), ``fr_n`` (W, int).
@@ -66,10 +67,12 @@ Buffers = namedtuple("Buffers", ["out", "fast", "last", "mass_col", "spring_col"
 #: each axle (D, body), ``qw`` (W) each wheel's load in force (N), ``me``, ``tmesh`` (D) each drive's motor torque
 #: and mesh torque of the evaluation, ``bu`` (N_INPUTS) the body's inputs and ``bacc`` (n_q) its force accumulator.
 #: On a route: ``wk`` (W, N_WK) each wheel's curving inputs, ``ak`` (D, N_AK) each axle's route state, ``rs``
-#: (N_RS) the vehicle's, ``wi`` (2, 4) and ``att_out`` (4) work space of the lookups.
+#: (N_RS) the vehicle's, ``wi`` (2, 4) and ``att_out`` (4) work space of the lookups. Pulse patterns: ``t_sw2``
+#: (D, 3) each leg's second pending edge (inf: none), ``m3`` (3) work space; ``udc`` (D) each drive's DC-link
+#: voltage in force (V) when it has a DC-link model (:mod:`raildrive.models.dclink`).
 Work = namedtuple("Work", ["cond", "torque", "K", "ytmp", "y_prev", "y_int", "legs", "m_cur", "m_next", "t_sw",
                            "s_start", "i_abc", "t_sample", "k_next", "t_hp", "wz", "zc", "vw", "fveh", "qw", "me",
-                           "tmesh", "bu", "bacc", "wk", "ak", "rs", "wi", "att_out"])
+                           "tmesh", "bu", "bacc", "wk", "ak", "rs", "wi", "att_out", "t_sw2", "m3", "udc"])
 
 #: The exponential integrator's operators (:class:`raildrive.simulation.exponential.Operators`): ``L`` (m, m)
 #: block-diagonal, ``sparse`` (p, m + 2, int), per block ``ops`` (nb, 2, m_b, m_b) and ``weights`` (nb, 5, p_b,

@@ -18,12 +18,14 @@ from __future__ import annotations
 import math
 
 from .._jit import loop_njit
-from ..control.layout import C_GEAR, C_MOD, C_RADIUS, CG_T, CG_VREF, S_OMEGA1, S_T_REQ, S_THETA
+from ..control.layout import C_GEAR, C_MOD, C_RADIUS, CG_T, CG_VREF, S_OMEGA1, S_T_REQ, S_THETA, S_UD, S_UQ
 from ..control.protection import wheelset_reference
 from ..control.vector import control_step
 from ..models.adhesion import creep_slope_row
+from ..models.excitations import XP_PAT_N
 from ..models.inverter import averaged_legs, modulate, switching_instants
 from ..models.motor import currents
+from ..models.pulse_patterns import pattern_layout, pattern_next
 from .events import interp_condition, step_request
 from .exponential import REFRESH_ABS, REFRESH_REL
 from .integrators import plant_step
@@ -169,6 +171,15 @@ def _control_sample(d, t_k, y, P, C, E, W):
         # the standard protection compares with the reference across the wheelsets, or measures v itself
         v_in = C.cg[CG_VREF] if ig[IG_REF] == REF_WHEELSETS else y[idr[d, ID_V]]
         control_step(t_k, i1a, i1b, y[P.spd_of[idr[d, ID_ROTOR]]], v_in, udc, pc, cs, m_next)
+    xp = C.xp[d]
+    pattern = xp[XP_PAT_N] > 0.0
+    if pattern:  # the pulse-pattern schedule (models/pulse_patterns.py): the voltage asked for the next interval
+        if ig[IG_MODE] == MODE_BENCH:
+            pattern_next(xp, C.xs[d], pd[d, PD_BENCH_W] * (t_k + 1.5 * Ts), pd[d, PD_BENCH_U] / pd[d, PD_HALF_UDC],
+                         pd[d, PD_BENCH_W], W.k_next[d] <= 0)
+        else:
+            pattern_next(xp, C.xs[d], cs[S_THETA] + 0.5 * cs[S_OMEGA1] * Ts + math.atan2(cs[S_UQ], cs[S_UD]),
+                         math.sqrt(cs[S_UD] ** 2 + cs[S_UQ] ** 2) / (0.5 * udc), cs[S_OMEGA1], W.k_next[d] <= 0)
     m_cur = W.m_cur[d]
     if W.k_next[d] <= 0:
         for x in range(3):
@@ -188,7 +199,7 @@ def _control_sample(d, t_k, y, P, C, E, W):
         averaged_legs(m_cur, rising, Ts, pd[d, PD_DEAD], i_abc, legs)
         for x in range(3):
             t_sw[x] = NEVER
-    else:
+    elif not (pattern and pattern_layout(xp, C.xs[d], t_k, Ts, int(pc[C_MOD]), legs, t_sw, W.t_sw2[d], W.m3)):
         switching_instants(m_cur, rising, Ts, pd[d, PD_DEAD], i_abc, t_sw, W.s_start[d])
         for x in range(3):
             legs[x] = W.s_start[d, x]
@@ -318,7 +329,8 @@ def run_kernel(y, P, C, E, S, B, W, O, T, t_stop):
             for x in range(3):
                 if W.t_sw[d, x] <= t:
                     W.legs[d, x] = -W.legs[d, x]
-                    W.t_sw[d, x] = NEVER
+                    W.t_sw[d, x] = W.t_sw2[d, x]  # a pulse pattern's second edge in the interval (else inf)
+                    W.t_sw2[d, x] = NEVER
         if hard_stop and t >= t_stop and st[ST_STARTED] > 0:
             break
         # ---- control samples that have come

@@ -53,7 +53,8 @@ def _work(ki: KernelInputs) -> Work:
                 fveh=np.zeros(D if lay.vehicle == "body" else lay.n_vehicle), qw=ki.plant.wf[:, sl.WF_Q].copy(),
                 me=np.zeros(D), tmesh=np.zeros(D), bu=np.zeros(N_INPUTS), bacc=np.zeros(len(lay.body_dofs)),
                 wk=_initial_wheels(ki), ak=np.zeros((D, sl.N_AK)), rs=_initial_route(ki), wi=np.zeros((2, 4)),
-                att_out=np.zeros(4))
+                att_out=np.zeros(4), t_sw2=np.full((D, 3), np.inf), m3=np.zeros(3),
+                udc=ki.plant.pd[:, sl.PD_HALF_UDC] * 2.0)
 
 
 def _initial_wheels(ki: KernelInputs) -> np.ndarray:
