@@ -115,6 +115,7 @@ _GROUPS: dict[str, dict[str, ChannelInfo]] = {
         "U_dc": ChannelInfo("V", "DC-link voltage"),
         "i_dc": ChannelInfo("A", "DC-link current drawn by the inverter"),
         "P_dc": ChannelInfo("W", "DC-link power drawn by the inverter"),
+        "u_dc": ChannelInfo("V", "DC-link voltage the inverter switches (held over each control interval)"),
     },
     "Control": {
         "M_demand": ChannelInfo("N·m", "torque demand of the scenario (driver), before limits"),

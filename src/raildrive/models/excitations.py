@@ -20,7 +20,7 @@ XP_PAT_HYST = 1  # relative hysteresis of the stage thresholds (-)
 XP_PAT_STAGE0 = 2  # stage s at XP_PAT_STAGE0 + 3 s: mode (PAT_*), pulses P, f1_max (Hz; inf for the last)
 _P = XP_PAT_STAGE0 + 3 * MAX_STAGES
 (XP_DC_ON, XP_DC_L, XP_DC_R, XP_DC_C, XP_DC_U0, XP_DC_SYS, XP_DC_RIP_A1, XP_DC_RIP_W1, XP_DC_RIP_A2,
- XP_DC_RIP_W2, XP_DC_LINK, XP_DC_NSHARE, XP_DC_KFF, XP_DC_QC_KP, XP_DC_QC_TI, XP_DC_QC_W, XP_DC_DAMP) = range(
+ XP_DC_RIP_W2, XP_DC_LINK, XP_DC_NSHARE, XP_DC_FF, XP_DC_QC_KP, XP_DC_QC_TI, XP_DC_QC_W, XP_DC_SPARE) = range(
     _P, _P + 17)
 _S = _P + 17
 (XP_SE_ON, XP_SE_OFF_A, XP_SE_OFF_B, XP_SE_GAIN_A, XP_SE_GAIN_B, XP_SE_NOISE, XP_SE_LSB, XP_SE_IMAX,
@@ -29,9 +29,12 @@ N_XP = _S + 11
 
 # ---- state (xs)
 (XS_PAT_STAGE, XS_PAT_PEND, XS_PHI_NEXT, XS_M_NEXT, XS_W_NEXT, XS_MODE_NEXT, XS_PHI_CUR, XS_M_CUR, XS_W_CUR,
- XS_MODE_CUR, XS_DC_I, XS_DC_U, XS_DC_T, XS_DC_IDC, XS_DC_QCI, XS_SE_K, XS_ENC_COUNT, XS_ENC_T, XS_ENC_W,
- XS_ENC_THETA0) = range(20)
-N_XS = 20
+ XS_MODE_CUR, XS_DC_I, XS_DC_U, XS_DC_T, XS_DC_E, XS_DC_P, XS_DC_TE, XS_SE_K, XS_ENC_COUNT, XS_ENC_T, XS_ENC_W,
+ XS_ENC_THETA0) = range(21)
+N_XS = 21
+# XS_DC_I: i_L (DC) or the 4QC integrator x (AC); XS_DC_U: u_C; XS_DC_T: the link's time (in the row of the link's
+# first drive); per drive XS_DC_E its DC energy integral at its last sample, XS_DC_TE that sample's time and
+# XS_DC_P its mean DC power over the interval before it (W)
 
 
 def pack_excitations(drives, scenario, pd):
@@ -43,6 +46,7 @@ def pack_excitations(drives, scenario, pd):
 
     import numpy as np
 
+    from .dclink import pack_dclink
     from .pulse_patterns import initial_stage, pack_schedule
 
     D = len(drives)
@@ -60,4 +64,9 @@ def pack_excitations(drives, scenario, pd):
             xs[d, XS_PAT_STAGE] = s
             xs[d, XS_MODE_NEXT] = s
             xs[d, XS_MODE_CUR] = s
+        link = p.dclink
+        if link is not None:
+            n = {"drive": 1, "bogie": 2, "locomotive": D}[link.sharing] if D > 1 else 1
+            first = (d // n) * n
+            pack_dclink(link, xp[d], xs[d], first, min(n, D - first))
     return xp, xs

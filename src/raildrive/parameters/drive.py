@@ -7,6 +7,7 @@ from pydantic import Field, model_validator
 from ._base import ParamModel
 from .contact import Contact
 from .control import AntiSlip, CurrentDetector, VectorControl
+from .dclink import DCLink
 from .drivetrain import Drivetrain
 from .inverter import Inverter
 from .locomotive import Locomotive
@@ -25,6 +26,7 @@ class DriveParams(ParamModel):
     control: VectorControl
     antislip: AntiSlip = AntiSlip()
     detector: CurrentDetector = CurrentDetector()
+    dclink: DCLink | None = Field(None, description="the DC link as a state (none: an ideal DC link at U_dc)")
     contact: Contact
     vehicle: Vehicle
     locomotive: Locomotive | None = Field(
@@ -39,6 +41,9 @@ class DriveParams(ParamModel):
             raise ValueError(
                 f"contact.wheels must give exactly the drivetrain's wheels {sorted(wheels)}, got {sorted(given)}"
             )
+        if self.dclink is not None and self.inverter.dc_ripple_amplitude > 0.0:
+            raise ValueError("inverter.dc_ripple_amplitude and dclink exclude each other: the DC link makes its own "
+                             "ripple")
         if self.control.torque_max > 3.0 * self.motor.rated_torque:
             raise ValueError("control.torque_max is more than three times the motor's rated torque")
         return self

@@ -22,7 +22,8 @@ from ..control.layout import C_GEAR, C_MOD, C_RADIUS, CG_T, CG_VREF, S_OMEGA1, S
 from ..control.protection import wheelset_reference
 from ..control.vector import control_step
 from ..models.adhesion import creep_slope_row
-from ..models.excitations import XP_PAT_N
+from ..models.dclink import dclink_sample
+from ..models.excitations import XP_DC_FF, XP_DC_ON, XP_PAT_N
 from ..models.inverter import averaged_legs, modulate, switching_instants
 from ..models.motor import currents
 from ..models.pulse_patterns import pattern_layout, pattern_next
@@ -30,6 +31,8 @@ from .events import interp_condition, step_request
 from .exponential import REFRESH_ABS, REFRESH_REL
 from .integrators import plant_step
 from .layout import (
+    DI_DC,
+    ID_INT,
     ID_PSI,
     ID_ROTOR,
     ID_V,
@@ -161,6 +164,8 @@ def _control_sample(d, t_k, y, P, C, E, W):
     i_abc[1] = -0.5 * i1a + 0.5 * SQRT3 * i1b
     i_abc[2] = -0.5 * i1a - 0.5 * SQRT3 * i1b
     if ig[IG_MODE] == MODE_BENCH:
+        if C.xp[d, XP_DC_ON] > 0.0:  # the bench's open-loop modulator has no DC-voltage feed-forward
+            dclink_sample(d, t_k, y[idr[d, ID_INT] + DI_DC], C.xp, C.xs, W.udc)
         th = pd[d, PD_BENCH_W] * (t_k + 1.5 * Ts)
         modulate(pd[d, PD_BENCH_U] * math.cos(th), pd[d, PD_BENCH_U] * math.sin(th), pd[d, PD_HALF_UDC],
                  int(pc[C_MOD]), m_next)
@@ -168,6 +173,10 @@ def _control_sample(d, t_k, y, P, C, E, W):
         cs[S_T_REQ] = step_request(t_k, E.tq_t[d], E.tq_v[d], E.tq_n[d])
         # the drive measures its DC-link voltage (with the ripple of an AC locomotive's 4QC)
         udc = 2.0 * pd[d, PD_HALF_UDC] * (1.0 + pd[d, PD_RIP_A] * math.sin(pd[d, PD_RIP_W] * t_k))
+        if C.xp[d, XP_DC_ON] > 0.0:  # the DC link as a state (models/dclink.py): advanced to this sample
+            u_c = dclink_sample(d, t_k, y[idr[d, ID_INT] + DI_DC], C.xp, C.xs, W.udc)
+            if C.xp[d, XP_DC_FF] > 0.0:
+                udc = u_c
         # the standard protection compares with the reference across the wheelsets, or measures v itself
         v_in = C.cg[CG_VREF] if ig[IG_REF] == REF_WHEELSETS else y[idr[d, ID_V]]
         control_step(t_k, i1a, i1b, y[P.spd_of[idr[d, ID_ROTOR]]], v_in, udc, pc, cs, m_next)

@@ -194,7 +194,7 @@ VEHICLE_CHANNELS = ["v", "x", "E_trac", "E_res", "E_kin_vehicle"]
 DRIVE_CHANNELS = [
     "M_e", "M_ref", "M_lim", "i_1d", "i_1q", "i_1alpha", "i_1beta", "u_1alpha", "u_1beta", "psi_2", "f_1", "P_dc",
     "antislip_active", "oscillation_detected", "twist_axle", "E_dc", "E_cu", "E_em", "E_damp", "E_slip", "E_mag",
-    "E_kin_chain", "E_pot_chain", "i_1q_envelope", "v_ref",
+    "E_kin_chain", "E_pot_chain", "i_1q_envelope", "v_ref", "u_dc",
 ]
 #: Channels of each wheel (``<name>_<wheel>``), in column order.
 WHEEL_CHANNELS = ["slip", "creep", "mu", "T", "Q"]
@@ -211,7 +211,7 @@ FAST_CHANNELS = ["i_1alpha", "i_1beta", "u_1alpha", "u_1beta", "M_e", "torque_pi
 (
     DC_M_E, DC_M_REF, DC_M_LIM, DC_I_1D, DC_I_1Q, DC_I_1ALPHA, DC_I_1BETA, DC_U_1ALPHA, DC_U_1BETA, DC_PSI_2, DC_F_1,
     DC_P_DC, DC_ANTISLIP, DC_DETECTED, DC_TWIST_AXLE, DC_E_DC, DC_E_CU, DC_E_EM, DC_E_DAMP, DC_E_SLIP, DC_E_MAG,
-    DC_E_KIN_CHAIN, DC_E_POT_CHAIN, DC_ENVELOPE, DC_V_REF,
+    DC_E_KIN_CHAIN, DC_E_POT_CHAIN, DC_ENVELOPE, DC_V_REF, DC_U_DC,
 ) = (DRIVE_CHANNELS.index(c) for c in DRIVE_CHANNELS)
 (WC_SLIP, WC_CREEP, WC_MU, WC_T, WC_Q) = (WHEEL_CHANNELS.index(c) for c in WHEEL_CHANNELS)
 (BC_E_POT, BC_E_DAMP, BC_E_REACT, BC_E_RAIL, BC_THETA_B, BC_THETA_F1, BC_THETA_F2, BC_Z_B, BC_Z_F1, BC_Z_F2, BC_F_C,

@@ -52,7 +52,6 @@ from .layout import (
     PD_BENCH_U,
     PD_BENCH_W,
     PD_GEAR,
-    PD_HALF_UDC,
     PD_RIP_A,
     PD_RIP_W,
     PG_AERO,
@@ -80,12 +79,13 @@ from .route import irregularity_inputs
 
 
 @loop_njit(inline="always")
-def supply_voltage(t, legs, d, pd):
-    """Stator voltage vector (V) of drive ``d`` at time ``t`` for its normalised leg voltages ``legs[d]``."""
+def supply_voltage(t, legs, d, pd, udc):
+    """Stator voltage vector (V) of drive ``d`` at time ``t`` for its normalised leg voltages ``legs[d]`` on its
+    DC-link voltage ``udc[d]`` (V; ``2 pd[d, PD_HALF_UDC]`` without a DC-link model)."""
     if pd[d, PD_BENCH_SINE] > 0.0:
         w = pd[d, PD_BENCH_W]
         return pd[d, PD_BENCH_U] * math.cos(w * t), pd[d, PD_BENCH_U] * math.sin(w * t)
-    half = pd[d, PD_HALF_UDC]
+    half = 0.5 * udc[d]
     if pd[d, PD_RIP_A] > 0.0:
         half *= 1.0 + pd[d, PD_RIP_A] * math.sin(pd[d, PD_RIP_W] * t)
     return clarke_legs(legs[d, 0], legs[d, 1], legs[d, 2], half)
@@ -219,7 +219,7 @@ def derivatives(t, y, dy, P, W):
         p0 = idr[d, ID_PSI]
         ie = idr[d, ID_INT]
         pm = P.pm[d]
-        ua, ub = supply_voltage(t, W.legs, d, pd)
+        ua, ub = supply_voltage(t, W.legs, d, pd, W.udc)
         omega_R = y[spd_of[idr[d, ID_ROTOR]]]
         i1a, i1b, i2a, i2b = flux_derivatives(y[p0], y[p0 + 1], y[p0 + 2], y[p0 + 3], ua, ub, omega_R, pm, dy, p0)
         m_e = torque(y[p0], y[p0 + 1], i1a, i1b, pm)

@@ -74,6 +74,7 @@ from .layout import (
     DC_TWIST_AXLE,
     DC_U_1ALPHA,
     DC_U_1BETA,
+    DC_U_DC,
     DC_V_REF,
     DI_CU,
     DI_DAMP,
@@ -298,6 +299,7 @@ def record(t, y, row, P, C, B, W):
         o[c0 + DC_DETECTED] = cs[d, S_D_ACTIVE]
         o[c0 + DC_TWIST_AXLE] = _spring_twist(y, ang, P, idr[d, ID_AXLE])
         o[c0 + DC_E_DC] = y[ie + DI_DC]
+        o[c0 + DC_U_DC] = W.udc[d]
         o[c0 + DC_E_CU] = y[ie + DI_CU]
         o[c0 + DC_E_EM] = y[ie + DI_EM]
         o[c0 + DC_E_DAMP] = y[ie + DI_DAMP]
@@ -372,7 +374,7 @@ def record_fast(t, y, row, P, B, W):
         p0 = idr[d, ID_PSI]
         c0 = idr[d, ID_FAST]
         i1a, i1b, _, _ = currents(y[p0], y[p0 + 1], y[p0 + 2], y[p0 + 3], pm)
-        ua, ub = supply_voltage(t, W.legs, d, P.pd)
+        ua, ub = supply_voltage(t, W.legs, d, P.pd, W.udc)
         o[c0 + FC_I_1ALPHA] = i1a
         o[c0 + FC_I_1BETA] = i1b
         o[c0 + FC_U_1ALPHA] = ua
