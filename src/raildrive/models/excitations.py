@@ -37,7 +37,7 @@ N_XS = 21
 # XS_DC_P its mean DC power over the interval before it (W)
 
 
-def pack_excitations(drives, scenario, pd):
+def pack_excitations(drives, scenario, pd, theta0=None, omega0=None):
     """The parameter and state rows ``(xp, xs)`` (D, N_XP), (D, N_XS) of the drives' electrical excitations.
 
     Zeros for a drive without any: its inverter runs the carrier, its DC link is ideal, its sensors exact.
@@ -46,6 +46,7 @@ def pack_excitations(drives, scenario, pd):
 
     import numpy as np
 
+    from ..control.sensors import pack_sensors
     from .dclink import pack_dclink
     from .pulse_patterns import initial_stage, pack_schedule
 
@@ -69,4 +70,7 @@ def pack_excitations(drives, scenario, pd):
             n = {"drive": 1, "bogie": 2, "locomotive": D}[link.sharing] if D > 1 else 1
             first = (d // n) * n
             pack_dclink(link, xp[d], xs[d], first, min(n, D - first))
+        if p.sensors.current is not None or p.sensors.speed is not None:
+            pack_sensors(p.sensors, scenario.solver.seed + 7919 * d, xp[d], xs[d],
+                         0.0 if theta0 is None else float(theta0[d]), 0.0 if omega0 is None else float(omega0[d]))
     return xp, xs

@@ -12,6 +12,7 @@ from .drivetrain import Drivetrain
 from .inverter import Inverter
 from .locomotive import Locomotive
 from .motor import InductionMotor
+from .sensors import Sensors
 from .vehicle import Vehicle
 
 
@@ -27,6 +28,7 @@ class DriveParams(ParamModel):
     antislip: AntiSlip = AntiSlip()
     detector: CurrentDetector = CurrentDetector()
     dclink: DCLink | None = Field(None, description="the DC link as a state (none: an ideal DC link at U_dc)")
+    sensors: Sensors = Sensors()
     contact: Contact
     vehicle: Vehicle
     locomotive: Locomotive | None = Field(

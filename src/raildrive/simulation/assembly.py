@@ -456,7 +456,8 @@ def assemble(params: DriveParams, scenario: Scenario,
         if scenario.route is not None:
             y0[layout.qpos] += _rail_rest(body_model, route, scenario)
         y0[layout.qvel] = np.where([n.startswith("x_") for n in body_model.dof_names], v0, 0.0)
-    xp, xs = pack_excitations(drives, scenario, pd)
+    xp, xs = pack_excitations(drives, scenario, pd, y0[[layout.ang_of[idr[d, sl.ID_ROTOR]] for d in range(D)]],
+                              y0[[layout.spd_of[idr[d, sl.ID_ROTOR]] for d in range(D)]])
     cg = np.zeros(cl.N_CG)
     cg[cl.CG_VREF] = v0
     cg[cl.CG_T] = -1.0

@@ -20,10 +20,11 @@ import math
 from .._jit import loop_njit
 from ..control.layout import C_GEAR, C_MOD, C_RADIUS, CG_T, CG_VREF, S_OMEGA1, S_T_REQ, S_THETA, S_UD, S_UQ
 from ..control.protection import wheelset_reference
+from ..control.sensors import measure_currents, measure_speed
 from ..control.vector import control_step
 from ..models.adhesion import creep_slope_row
 from ..models.dclink import dclink_sample
-from ..models.excitations import XP_DC_FF, XP_DC_ON, XP_PAT_N
+from ..models.excitations import XP_DC_FF, XP_DC_ON, XP_PAT_N, XP_SE_ENC_N, XP_SE_ON
 from ..models.inverter import averaged_legs, modulate, switching_instants
 from ..models.motor import currents
 from ..models.pulse_patterns import pattern_layout, pattern_next
@@ -179,7 +180,13 @@ def _control_sample(d, t_k, y, P, C, E, W):
                 udc = u_c
         # the standard protection compares with the reference across the wheelsets, or measures v itself
         v_in = C.cg[CG_VREF] if ig[IG_REF] == REF_WHEELSETS else y[idr[d, ID_V]]
-        control_step(t_k, i1a, i1b, y[P.spd_of[idr[d, ID_ROTOR]]], v_in, udc, pc, cs, m_next)
+        w_r = y[P.spd_of[idr[d, ID_ROTOR]]]
+        if C.xp[d, XP_SE_ON] > 0.0 or C.xp[d, XP_SE_ENC_N] > 0.0:  # the measurement chain (control/sensors.py)
+            if C.xp[d, XP_SE_ON] > 0.0:
+                i1a, i1b = measure_currents(C.xp[d], C.xs[d], i1a, i1b)
+            if C.xp[d, XP_SE_ENC_N] > 0.0:
+                w_r = measure_speed(C.xp[d], C.xs[d], t_k, y[P.ang_of[idr[d, ID_ROTOR]]])
+        control_step(t_k, i1a, i1b, w_r, v_in, udc, pc, cs, m_next)
     xp = C.xp[d]
     pattern = xp[XP_PAT_N] > 0.0
     if pattern:  # the pulse-pattern schedule (models/pulse_patterns.py): the voltage asked for the next interval

@@ -1,0 +1,86 @@
+"""Electrical Campbell line families against the worked example of the default drive (z 20/86, f_c 725 Hz).
+
+The reference values are the hand-computed table of docs/theory/inverter.md (f1 = 0.6145 Hz per km/h at 1 % slip):
+86 km/h async 725 Hz, 200 km/h six-step; the crossings with the default modes (315, 569.4, 1088.4, 2191.9 Hz).
+The project's f1 carries the slip at the operating torque, not a fixed 1 %: tolerances 0.5 % on frequencies and
+0.3 km/h on crossings (measured 84.27, 85.31, 147.69, 198.28 km/h).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from raildrive.analysis.lines_electrical import (
+    crossing_speeds,
+    dclink_lines,
+    pwm_lines,
+    sensor_lines,
+    sync_torque_orders,
+)
+from raildrive.parameters import load_params
+from raildrive.parameters.loader import with_overrides
+
+KMH = 1 / 3.6
+SCHEDULE = [{"mode": "async", "f1_max": 56.0}, {"mode": "sync", "pulses": 9, "f1_max": 80.0}, {"mode": "six-step"}]
+
+
+def at(curves, label, v_kmh, params):
+    v = np.array([v_kmh * KMH])
+    c = {x.label: x for x in curves(params, v)}
+    return float(c[label].frequency_hz[0])
+
+
+@pytest.fixture(scope="module")
+def params():
+    return with_overrides(load_params(), {"inverter.pulse_schedule": SCHEDULE, "inverter.dead_time": 15e-6})
+
+
+def test_worked_example_86_kmh(params):
+    ref = {"f_PWM - 3f1": 566.5, "f_PWM + 3f1": 883.5, "2f_PWM": 1450.0, "2f_PWM - 6f1": 1132.9,
+           "2f_PWM + 6f1": 1767.1, "dead time 6f1": 317.1, "f_PWM - 2f1": 725 - 2 * 52.84}
+    for label, f in ref.items():
+        assert at(pwm_lines, label, 86.0, params) == pytest.approx(f, rel=5e-3), label
+    assert at(sensor_lines, "sensor offset f1", 86.0, params) == pytest.approx(52.8, rel=5e-3)
+    assert at(sensor_lines, "sensor gain 2f1", 86.0, params) == pytest.approx(105.7, rel=5e-3)
+    ac = with_overrides(params, {"dclink": {"U_supply": 3600.0, "system": "ac-15kV-16.7Hz"}})
+    assert at(dclink_lines, "f1 - 33.3 Hz (current)", 86.0, ac) == pytest.approx(19.5, abs=0.3)
+    assert at(dclink_lines, "f1 + 33.3 Hz (current)", 86.0, ac) == pytest.approx(86.2, abs=0.3)
+
+
+def test_worked_example_200_kmh_six_step(params):
+    for o, f in ((6, 737.4), (12, 1474.7), (18, 2212.1)):
+        assert at(pwm_lines, f"six-step {o}f1", 200.0, params) == pytest.approx(f, rel=5e-3)
+    # the asynchronous lines do not exist there
+    assert np.isnan(at(pwm_lines, "f_PWM - 3f1", 200.0, params))
+    assert at(sensor_lines, "sensor gain 2f1", 200.0, params) == pytest.approx(245.8, rel=5e-3)
+    ac = with_overrides(params, {"dclink": {"U_supply": 3600.0, "system": "ac-25kV-50Hz"}})
+    assert at(dclink_lines, "f1 - 100.0 Hz (current)", 200.0, ac) == pytest.approx(22.9, abs=0.6)
+    assert at(dclink_lines, "f1 + 100.0 Hz (current)", 200.0, ac) == pytest.approx(222.9, abs=0.6)
+
+
+def test_worked_example_crossings():
+    # async everywhere (today's default) with dead time, and six-step from 80 Hz on, as in the worked example
+    v = np.linspace(1.0, 200.0, 4000) * KMH
+    p_async = with_overrides(load_params(), {"inverter.dead_time": 15e-6})
+    c = {x.label: x for x in pwm_lines(p_async, v)}
+    assert crossing_speeds(c["f_PWM - 3f1"], v, 569.4)[0] / KMH == pytest.approx(84.4, abs=0.3)
+    assert crossing_speeds(c["dead time 6f1"], v, 315.0)[0] / KMH == pytest.approx(85.4, abs=0.3)
+    p_six = with_overrides(load_params(), {"inverter.pulse_schedule": [{"mode": "async", "f1_max": 80.0},
+                                                                       {"mode": "six-step"}]})
+    c = {x.label: x for x in pwm_lines(p_six, v)}
+    assert crossing_speeds(c["six-step 12f1"], v, 1088.4)[0] / KMH == pytest.approx(147.6, abs=0.3)
+    assert crossing_speeds(c["six-step 18f1"], v, 2191.9)[0] / KMH == pytest.approx(198.2, abs=0.3)
+
+
+def test_sync_stage_lines_exist_only_in_its_range(params):
+    v = np.linspace(1.0, 200.0, 400) * KMH
+    c = {x.label: x for x in pwm_lines(params, v)}
+    assert sync_torque_orders(9) == [6, 12, 18]
+    assert sync_torque_orders(15) == [12, 18, 30]
+    line = c["sync 9P 12f1"]
+    ok = np.isfinite(line.frequency_hz)
+    f1 = line.frequency_hz[ok] / 12
+    assert ok.any() and f1.min() >= 56.0 and f1.max() < 80.0
+    assert {x.kind for x in pwm_lines(params, v)} == {"pwm-current", "pwm-torque"}
+    assert {x.kind for x in sensor_lines(params, v)} == {"sensor"}

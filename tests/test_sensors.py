@@ -1,0 +1,120 @@
+"""Current sensors (offset, gain mismatch, noise, ADC) and the rotor's pulse counter against closed forms.
+
+References: an offset vector is a stationary error, i.e. a torque line at f1 of dT/T = dI/i_q; a gain mismatch is
+a negative-sequence error, a torque line at 2 f1 of dT/T = |g_a - g_b| |i_s|/(sqrt 3 i_q) (rotor-flux orientation,
+current loop ideal at those frequencies); the uniform quantisation error LSB/sqrt 12; the M-method's speed quantum
+2 pi/(N_e T_w). Theory: ``docs/theory/sensors.md``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from raildrive.analysis.spectra import line_magnitude
+from raildrive.control.sensors import (
+    gain_torque_line,
+    measure_currents,
+    measure_speed,
+    offset_torque_line,
+    pack_sensors,
+    speed_quantum,
+)
+from raildrive.models.excitations import N_XP, N_XS, XS_ENC_T
+from raildrive.parameters import load_params
+from raildrive.parameters.sensors import CurrentSensors, Sensors, SpeedSensor
+from raildrive.scenarios import load_scenario
+from raildrive.simulation import simulate
+
+
+def rows(current=None, speed=None, theta0=0.0, omega0=0.0):
+    xp, xs = np.zeros(N_XP), np.zeros(N_XS)
+    pack_sensors(Sensors(current=current, speed=speed), 0, xp, xs, theta0, omega0)
+    return xp, xs
+
+
+def test_zero_bits_is_rejected():
+    with pytest.raises(ValidationError, match="adc_bits must be 1 to 24"):
+        CurrentSensors(adc_bits=0)
+
+
+def test_adc_error_and_noise_statistics():
+    xp, xs = rows(CurrentSensors(adc_bits=12, full_scale=2000.0))
+    rng = np.random.default_rng(1)
+    i = rng.uniform(-1000, 1000, (20000, 2))  # phase currents within the range (no clipping)
+    err = np.array([np.subtract(measure_currents(xp, xs, a, b), (a, b)) for a, b in i])
+    lsb = 4000.0 / 4096
+    # alpha = i_a: uniform error of std LSB/sqrt 12 (0.282 A); beta = (i_a + 2 i_b)/sqrt 3 has sqrt(5/3) of it
+    assert err[:, 0].std() == pytest.approx(lsb / math.sqrt(12), rel=0.02)
+    assert err[:, 1].std() == pytest.approx(lsb / math.sqrt(12) * math.sqrt(5 / 3), rel=0.02)
+    assert np.abs(err[:, 0]).max() <= 0.5 * lsb + 1e-9
+    xp, xs = rows(CurrentSensors(noise_rms=0.7))
+    e = np.array([measure_currents(xp, xs, 100.0, 0.0)[0] - 100.0 for _ in range(20000)])
+    assert e.std() == pytest.approx(0.7, rel=0.03) and abs(e.mean()) < 0.03
+
+
+def test_offsets_and_gains_give_the_textbook_vectors():
+    xp, xs = rows(CurrentSensors(offset_a=3.0, offset_b=-1.0, gain_a=0.01, gain_b=-0.004))
+    ia, ib = measure_currents(xp, xs, 0.0, 0.0)
+    assert math.hypot(ia, ib) == pytest.approx(2 / math.sqrt(3) * math.sqrt(9 - 3 + 1), rel=1e-12)
+    # gain mismatch on a rotating vector: the error's negative-sequence part is |g_a - g_b| |i| / sqrt 3
+    th = np.linspace(0, 2 * math.pi, 720, endpoint=False)
+    xp, xs = rows(CurrentSensors(gain_a=0.01, gain_b=-0.004))
+    e = np.array([complex(*measure_currents(xp, xs, 500 * math.cos(a), 500 * math.sin(a))) for a in th])
+    e -= 500 * np.exp(1j * th)
+    neg = abs(np.mean(e * np.exp(1j * th)))
+    assert neg == pytest.approx(0.014 * 500 / math.sqrt(3), rel=1e-9)
+
+
+def test_pulse_counter_on_a_ramp():
+    s = SpeedSensor(teeth=120, edges_per_tooth=4, sampling_period=0.010)
+    xp, xs = rows(speed=s, omega0=100.0)
+    a = 50.0  # rad/s²
+    q = speed_quantum(120, 4, 0.010)
+    assert q == pytest.approx(2 * math.pi / 4.8, rel=1e-12)  # 1.31 rad/s
+    worst = 0.0
+    for k in range(1, 3000):
+        t = k * 0.5 / 725.0
+        w = measure_speed(xp, xs, t, 100.0 * t + 0.5 * a * t * t)
+        if t > 0.02:
+            # the window's mean speed is that at its middle; the count's error is below one edge at each end
+            t_w = xs[XS_ENC_T]  # the last window's end
+            mid = 100.0 + a * (t_w - 0.005)
+            worst = max(worst, abs(w - mid))
+    assert worst <= q * 1.0001 + 0.5 * a * 1.4e-3  # plus the window's length jitter on the sample grid
+
+
+def constant_speed(current: dict | None):
+    params = load_params()
+    over = {"duration": 1.6, "outputs.start": 0.6, "outputs.rate": 5000.0}
+    if current is not None:
+        over["parameters"] = {"sensors.current": current}
+    return simulate(params, load_scenario("constant-speed", over))
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return {k: constant_speed(c) for k, c in {"exact": None, "offset": {"offset_a": 3.0, "offset_b": 3.0},
+                                              "gain": {"gain_a": 0.005, "gain_b": 0.0}}.items()}
+
+
+def test_offset_and_gain_torque_lines_against_the_closed_form(runs):
+    fs = 5000.0
+    base = runs["exact"]
+    f1 = float(np.mean(base["f_1"]))
+    T = float(np.mean(base["M_e"]))
+    i_q = float(np.mean(base["i_1q"]))
+    i_s = float(np.mean(np.hypot(base["i_1d"], base["i_1q"])))
+    b1, b2 = line_magnitude(base["M_e"], fs, [f1, 2 * f1])
+    o1 = line_magnitude(runs["offset"]["M_e"], fs, f1)
+    g2 = line_magnitude(runs["gain"]["M_e"], fs, 2 * f1)
+    ref_o = offset_torque_line(3.0, 3.0, i_q, T)  # 6 A of ~600 A: 1 %
+    ref_g = gain_torque_line(0.005, 0.0, i_s, i_q, T)  # 0.3 %
+    # the exact sensors leave (measured) well below 1 N·m at f1, 2 f1
+    assert b1 < 0.05 * ref_o and b2 < 0.05 * ref_g
+    # the current loop is not ideal at f1 = 53 Hz, 2 f1 = 106 Hz: |T_cl| differs from 1 by a few %; allowed 10 %
+    assert o1 == pytest.approx(ref_o, rel=0.10)
+    assert g2 == pytest.approx(ref_g, rel=0.10)
