@@ -113,8 +113,9 @@ def test_offset_and_gain_torque_lines_against_the_closed_form(runs):
     g2 = line_magnitude(runs["gain"]["M_e"], fs, 2 * f1)
     ref_o = offset_torque_line(3.0, 3.0, i_q, T)  # 6 A of ~600 A: 1 %
     ref_g = gain_torque_line(0.005, 0.0, i_s, i_q, T)  # 0.3 %
-    # the exact sensors leave (measured) well below 1 N·m at f1, 2 f1
+    # the exact sensors leave 0.36 N·m at f1 and 0.92 N·m at 2 f1 (measured; the chain's content)
     assert b1 < 0.05 * ref_o and b2 < 0.05 * ref_g
-    # the current loop is not ideal at f1 = 53 Hz, 2 f1 = 106 Hz: |T_cl| differs from 1 by a few %; allowed 10 %
+    # measured 69.4 vs 71.8 N·m (f1 = 53 Hz, -3.3 %) and 22.1 vs 23.8 N·m (2 f1, -7.4 %): the closed form takes
+    # the current loop as ideal, the PI loop's |T_cl| falls below 1 with frequency; allowed 10 %
     assert o1 == pytest.approx(ref_o, rel=0.10)
     assert g2 == pytest.approx(ref_g, rel=0.10)
