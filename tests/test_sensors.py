@@ -119,3 +119,25 @@ def test_offset_and_gain_torque_lines_against_the_closed_form(runs):
     # the current loop as ideal, the PI loop's |T_cl| falls below 1 with frequency; allowed 10 %
     assert o1 == pytest.approx(ref_o, rel=0.10)
     assert g2 == pytest.approx(ref_g, rel=0.10)
+
+
+def test_replay_on_reconstructed_measured_currents_equals_the_kernel_detector():
+    # the false-alarm check with realistic sensors replays the detector on the i_q the controller measured,
+    # rebuilt from the recorded true currents, the controller's angle and the run's noise stream: its first
+    # detection must be the kernel's own detector's (which ran on the measured currents in the loop)
+    from raildrive.analysis.detector import replay_detector
+    from raildrive.parameters.loader import with_overrides
+    from raildrive.reproduce.adhesion_realistic import measured_iq, realistic_overrides
+    from raildrive.simulation.wheelset import resolve
+
+    p0 = load_params()
+    p = with_overrides(p0, {**realistic_overrides(p0), "detector.threshold": 3.5, "antislip.enabled": True,
+                            "antislip.acts": True, "detector.enabled": True, "detector.acts": False})
+    sc = load_scenario("adhesion-loss", {"duration": 6.0})
+    r = simulate(p, sc)
+    pp = resolve(p, sc)
+    t, iq = measured_iq(r, pp, sc.solver.seed)
+    rep = replay_detector(t, iq, pp)
+    k = r.metadata.get("detector_first_detection_s")
+    assert k is not None and rep.first_detection is not None
+    assert rep.first_detection == pytest.approx(k, abs=1e-9)

@@ -51,6 +51,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                        help=f"output folder (default: reproduce-{name})")
         q.add_argument("--quick", action="store_true", help=quick)
         add_executor_options(q, what="the sweeps", min_workers=min_workers)
+        if name == "adhesion":
+            q.add_argument("--realistic-sensors", action="store_true",
+                           help="also count false alarms with realistic current sensors and a 3 kV DC link, and "
+                                "the threshold and detection delay that keep them at zero (realistic-sensors.md)")
         q.set_defaults(func=_runner(name))
 
 
@@ -150,7 +154,9 @@ def _adhesion(args: argparse.Namespace) -> int:
         dask_address=args.dask,
         progress=args.progress,
         log=None if args.json else _log,
-        command="raildrive reproduce adhesion" + (" --quick" if args.quick else ""),
+        command="raildrive reproduce adhesion" + (" --quick" if args.quick else "")
+        + (" --realistic-sensors" if args.realistic_sensors else ""),
+        realistic_sensors=args.realistic_sensors,
     )
     if args.json:
         print_json(rep.to_json())

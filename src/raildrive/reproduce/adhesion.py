@@ -45,6 +45,7 @@ from ..io._atomic import write_text_atomic
 from ..io.jsonsafe import json_safe
 from ..parameters import DriveParams, with_overrides
 from .adhesion_checks import false_alarms, press_fit_check
+from .adhesion_realistic import write_realistic
 from .adhesion_record import STUDY, AdhesionReproduction, Comparison, ProtectionRun
 from .adhesion_signals import (
     DURATION_LEVEL,
@@ -287,6 +288,7 @@ def reproduce_adhesion(
     log: Callable[[str], None] | None = None,
     with_sensitivity: bool | None = None,
     command: str = "raildrive reproduce adhesion",
+    realistic_sensors: bool = False,
 ) -> AdhesionReproduction:
     """Run the whole reproduction into ``out`` (see the module docstring) and return what it measured."""
     from ..io._atomic import prepare_folder
@@ -369,6 +371,11 @@ def reproduce_adhesion(
     t0 = time.perf_counter()
     fa = false_alarms(params, FALSE_ALARM_S[1] if quick else FALSE_ALARM_S[0])
     timing["false_alarms"] = time.perf_counter() - t0
+    if realistic_sensors:
+        say("false alarms with realistic sensors and DC link")
+        t0 = time.perf_counter()
+        write_realistic(params, scenario, FALSE_ALARM_S[1] if quick else FALSE_ALARM_S[0], out)
+        timing["realistic_sensors"] = time.perf_counter() - t0
 
     sens: list[dict[str, Any]] = []
     if with_sensitivity if with_sensitivity is not None else not quick:
