@@ -72,7 +72,11 @@ def dclink_advance(xp, xs, t1, i_inv):
     t0 = xs[XS_DC_T]
     if t1 <= t0:
         return xs[XS_DC_U]
-    w_max = max(xp[XP_DC_RIP_W1], xp[XP_DC_RIP_W2], xp[XP_DC_QC_W], 1.0 / math.sqrt(xp[XP_DC_L] * xp[XP_DC_C]))
+    w_max = max(xp[XP_DC_QC_W], 1.0 / math.sqrt(xp[XP_DC_L] * xp[XP_DC_C]))
+    if xp[XP_DC_RIP_A1] > 0.0:  # the rectifier's harmonics set the sub-step only when present
+        w_max = max(w_max, xp[XP_DC_RIP_W1])
+    if xp[XP_DC_RIP_A2] > 0.0:
+        w_max = max(w_max, xp[XP_DC_RIP_W2])
     n = max(1, math.ceil((t1 - t0) * w_max / (2.0 * math.pi / 40.0)))
     h = (t1 - t0) / n
     a = xs[XS_DC_I]
