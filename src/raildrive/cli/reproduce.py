@@ -62,6 +62,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         add_executor_options(q, what="the sweeps", min_workers=min_workers)
         if name == "locomotive":
             q.add_argument("--no-sweep", action="store_true", help="skip the radius x friction x mass sweep")
+        if name == "adhesion":
+            q.add_argument("--realistic-sensors", action="store_true",
+                           help="also count false alarms with realistic current sensors and a 3 kV DC link, and "
+                                "the threshold and detection delay that keep them at zero (realistic-sensors.md)")
         q.set_defaults(func=_runner(name))
 
 
@@ -161,7 +165,9 @@ def _adhesion(args: argparse.Namespace) -> int:
         dask_address=args.dask,
         progress=args.progress,
         log=None if args.json else _log,
-        command="raildrive reproduce adhesion" + (" --quick" if args.quick else ""),
+        command="raildrive reproduce adhesion" + (" --quick" if args.quick else "")
+        + (" --realistic-sensors" if args.realistic_sensors else ""),
+        realistic_sensors=args.realistic_sensors,
     )
     if args.json:
         print_json(rep.to_json())

@@ -18,16 +18,22 @@ from __future__ import annotations
 import math
 
 from .._jit import loop_njit
-from ..control.layout import C_GEAR, C_MOD, C_RADIUS, CG_T, CG_VREF, S_M_CMD, S_OMEGA1, S_T_REQ, S_THETA
+from ..control.layout import C_GEAR, C_MOD, C_RADIUS, CG_T, CG_VREF, S_M_CMD, S_OMEGA1, S_T_REQ, S_THETA, S_UD, S_UQ
 from ..control.protection import wheelset_reference
+from ..control.sensors import measure_currents, measure_speed
 from ..control.vector import control_step
 from ..models.adhesion import creep_slope_row
+from ..models.dclink import dclink_sample
+from ..models.excitations import XP_DC_FF, XP_DC_ON, XP_PAT_N, XP_SE_ENC_N, XP_SE_ON
 from ..models.inverter import averaged_legs, modulate, switching_instants
 from ..models.motor import currents
+from ..models.pulse_patterns import pattern_layout, pattern_next
 from .events import interp_condition, step_request
 from .exponential import REFRESH_ABS, REFRESH_REL
 from .integrators import plant_step
 from .layout import (
+    DI_DC,
+    ID_INT,
     ID_PSI,
     ID_ROTOR,
     ID_V,
@@ -180,6 +186,8 @@ def _control_sample(d, t_k, y, P, C, E, W):
     i_abc[1] = -0.5 * i1a + 0.5 * SQRT3 * i1b
     i_abc[2] = -0.5 * i1a - 0.5 * SQRT3 * i1b
     if ig[IG_MODE] == MODE_BENCH:
+        if C.xp[d, XP_DC_ON] > 0.0:  # the bench's open-loop modulator has no DC-voltage feed-forward
+            dclink_sample(d, t_k, y[idr[d, ID_INT] + DI_DC], C.xp, C.xs, W.udc)
         th = pd[d, PD_BENCH_W] * (t_k + 1.5 * Ts)
         modulate(pd[d, PD_BENCH_U] * math.cos(th), pd[d, PD_BENCH_U] * math.sin(th), pd[d, PD_HALF_UDC],
                  int(pc[C_MOD]), m_next)
@@ -189,9 +197,28 @@ def _control_sample(d, t_k, y, P, C, E, W):
             cs[S_T_REQ] *= axle_load_share(d, P, C)
         # the drive measures its DC-link voltage (with the ripple of an AC locomotive's 4QC)
         udc = 2.0 * pd[d, PD_HALF_UDC] * (1.0 + pd[d, PD_RIP_A] * math.sin(pd[d, PD_RIP_W] * t_k))
+        if C.xp[d, XP_DC_ON] > 0.0:  # the DC link as a state (models/dclink.py): advanced to this sample
+            u_c = dclink_sample(d, t_k, y[idr[d, ID_INT] + DI_DC], C.xp, C.xs, W.udc)
+            if C.xp[d, XP_DC_FF] > 0.0:
+                udc = u_c
         # the standard protection compares with the reference across the wheelsets, or measures v itself
         v_in = C.cg[CG_VREF] if ig[IG_REF] == REF_WHEELSETS else y[idr[d, ID_V]]
-        control_step(t_k, i1a, i1b, y[P.spd_of[idr[d, ID_ROTOR]]], v_in, udc, pc, cs, m_next)
+        w_r = y[P.spd_of[idr[d, ID_ROTOR]]]
+        if C.xp[d, XP_SE_ON] > 0.0 or C.xp[d, XP_SE_ENC_N] > 0.0:  # the measurement chain (control/sensors.py)
+            if C.xp[d, XP_SE_ON] > 0.0:
+                i1a, i1b = measure_currents(C.xp[d], C.xs[d], i1a, i1b)
+            if C.xp[d, XP_SE_ENC_N] > 0.0:
+                w_r = measure_speed(C.xp[d], C.xs[d], t_k, y[P.ang_of[idr[d, ID_ROTOR]]])
+        control_step(t_k, i1a, i1b, w_r, v_in, udc, pc, cs, m_next)
+    xp = C.xp[d]
+    pattern = xp[XP_PAT_N] > 0.0
+    if pattern:  # the pulse-pattern schedule (models/pulse_patterns.py): the voltage asked for the next interval
+        if ig[IG_MODE] == MODE_BENCH:
+            pattern_next(xp, C.xs[d], pd[d, PD_BENCH_W] * (t_k + 1.5 * Ts), pd[d, PD_BENCH_U] / pd[d, PD_HALF_UDC],
+                         pd[d, PD_BENCH_W], W.k_next[d] <= 0)
+        else:
+            pattern_next(xp, C.xs[d], cs[S_THETA] + 0.5 * cs[S_OMEGA1] * Ts + math.atan2(cs[S_UQ], cs[S_UD]),
+                         math.sqrt(cs[S_UD] ** 2 + cs[S_UQ] ** 2) / (0.5 * udc), cs[S_OMEGA1], W.k_next[d] <= 0)
     m_cur = W.m_cur[d]
     if W.k_next[d] <= 0:
         for x in range(3):
@@ -211,7 +238,7 @@ def _control_sample(d, t_k, y, P, C, E, W):
         averaged_legs(m_cur, rising, Ts, pd[d, PD_DEAD], i_abc, legs)
         for x in range(3):
             t_sw[x] = NEVER
-    else:
+    elif not (pattern and pattern_layout(xp, C.xs[d], t_k, Ts, int(pc[C_MOD]), legs, t_sw, W.t_sw2[d], W.m3)):
         switching_instants(m_cur, rising, Ts, pd[d, PD_DEAD], i_abc, t_sw, W.s_start[d])
         for x in range(3):
             legs[x] = W.s_start[d, x]
@@ -341,7 +368,8 @@ def run_kernel(y, P, C, E, S, B, W, O, T, t_stop):
             for x in range(3):
                 if W.t_sw[d, x] <= t:
                     W.legs[d, x] = -W.legs[d, x]
-                    W.t_sw[d, x] = NEVER
+                    W.t_sw[d, x] = W.t_sw2[d, x]  # a pulse pattern's second edge in the interval (else inf)
+                    W.t_sw2[d, x] = NEVER
         if hard_stop and t >= t_stop and st[ST_STARTED] > 0:
             break
         # ---- control samples that have come
