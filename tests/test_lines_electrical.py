@@ -84,3 +84,26 @@ def test_sync_stage_lines_exist_only_in_its_range(params):
     assert ok.any() and f1.min() >= 56.0 and f1.max() < 80.0
     assert {x.kind for x in pwm_lines(params, v)} == {"pwm-current", "pwm-torque"}
     assert {x.kind for x in sensor_lines(params, v)} == {"sensor"}
+
+
+def test_the_campbell_diagram_draws_the_families_the_set_configures(tmp_path):
+    from scipy.optimize import brentq
+
+    from raildrive.analysis.campbell import campbell_diagram, supply_frequency
+
+    plain = campbell_diagram(load_params()).to_dict()
+    assert {ln["kind"] for ln in plain["lines"]} & {"sensor", "dc-link"} == set()  # exact sensors, ideal link
+    f = tmp_path / "sensors.toml"
+    f.write_text('base = "bobo-6400kw"\nname = "s"\n[sensors.current]\noffset_a = 3.0\ngain_b = 0.003\n'
+                 '[inverter]\ndc_ripple_amplitude = 0.02\n')
+    p = load_params(str(f))
+    d = campbell_diagram(p).to_dict()
+    kinds = {ln["label"]: ln["kind"] for ln in d["lines"]}
+    assert kinds["sensor offset f1"] == "sensor" and kinds["sensor gain 2f1"] == "sensor"
+    assert kinds[f"DC ripple {p.inverter.dc_ripple_frequency:g} Hz"] == "dc-link"
+    # the gain line's crossing with the first drive mode where 2 f1(v) equals its eigenfrequency (closed form)
+    hit = [r for r in d["resonances"] if r["line"] == "sensor gain 2f1" and r["mode"] == 2]
+    assert len(hit) == 1
+    f_mode = hit[0]["frequency_hz"]
+    v = brentq(lambda v: 2.0 * supply_frequency(p, v) - f_mode, 0.1, 60.0, xtol=1e-9)
+    assert hit[0]["speed_kmh"] == pytest.approx(3.6 * v, abs=0.01)

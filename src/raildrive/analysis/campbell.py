@@ -251,8 +251,10 @@ def mesh_lines(params: DriveParams, v: np.ndarray, orders: Sequence[int] = (1, 2
     return [LineCurve("f_z" if k == 1 else f"{k}f_z", "mesh", k * z1 * f_p) for k in orders]
 
 
-#: The families the diagram draws by default (their kinds are selected with ``lines``). Further families
-#: (pulse patterns, DC link, sensors) are added here by name.
+#: The families the diagram draws by default (their kinds are selected with ``lines``): the gear mesh, and
+#: the electrical families of :mod:`raildrive.analysis.lines_electrical` where the set configures them (a
+#: modulation schedule, a DC link or ripple, current sensors with offset or gain error), registered by
+#: :func:`default_families`.
 FAMILIES: dict[str, LineFamily] = {"mesh": mesh_lines}
 
 
@@ -630,7 +632,7 @@ def _select_lines(
                 raise InputError(f"unknown line kind '{k}' (known: {', '.join(KINDS)})", key="lines")
         pwm = [k for k in kinds if k in PWM_KINDS]
         chosen: list[ExcitationLine | FamilyLine] = list(excitation_lines(kinds=pwm)) if pwm else []
-        fams = list(FAMILIES.values()) if families is None else list(families)
+        fams = list(default_families().values()) if families is None else list(families)
     elif all(isinstance(x, (ExcitationLine, FamilyLine)) for x in lines):
         kinds = None
         chosen = list(lines)  # type: ignore[arg-type]
@@ -796,3 +798,14 @@ def campbell_diagram(
         near_misses=tuple(misses),
         margin=float(margin),
     )
+
+
+def default_families() -> dict[str, LineFamily]:
+    """:data:`FAMILIES`, with the electrical families of :mod:`raildrive.analysis.lines_electrical` registered on
+    first use (that module builds on this one, so it cannot be imported while this one loads)."""
+    if "dc-link" not in FAMILIES:
+        from .lines_electrical import dclink_lines, measured_sensor_lines, scheduled_pwm_lines
+
+        FAMILIES.update({"pulse-patterns": scheduled_pwm_lines, "dc-link": dclink_lines,
+                         "sensor": measured_sensor_lines})
+    return FAMILIES

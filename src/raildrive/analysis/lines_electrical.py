@@ -19,20 +19,11 @@ Lines (``docs/theory/inverter.md``, ``dclink.md``, ``sensors.md``):
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
 from ..parameters.drive import DriveParams
-from .campbell import supply_frequency
-
-
-class LineCurve(NamedTuple):
-    """One line of a Campbell diagram: label, kind (the JSON ``lines[].kind``), frequency over the speed grid."""
-
-    label: str
-    kind: str
-    frequency_hz: np.ndarray
+from .campbell import LineCurve, supply_frequency
 
 
 def _stages(params: DriveParams) -> list[tuple[str, int, float, float]]:
@@ -119,6 +110,20 @@ def sensor_lines(params: DriveParams, v: np.ndarray) -> list[LineCurve]:
     """Torque lines of current-sensor offset (f1) and gain mismatch (2 f1)."""
     f1 = np.asarray(supply_frequency(params, np.asarray(v, dtype=float)), dtype=float) * np.ones_like(v)
     return [LineCurve("sensor offset f1", "sensor", f1), LineCurve("sensor gain 2f1", "sensor", 2 * f1)]
+
+
+def scheduled_pwm_lines(params: DriveParams, v: np.ndarray) -> list[LineCurve]:
+    """:func:`pwm_lines` when the inverter has a modulation schedule; none for the carrier alone, whose lines the
+    diagram draws in closed form (:func:`raildrive.analysis.campbell.excitation_lines`)."""
+    return pwm_lines(params, v) if params.inverter.pulse_schedule else []
+
+
+def measured_sensor_lines(params: DriveParams, v: np.ndarray) -> list[LineCurve]:
+    """:func:`sensor_lines` when the set's current sensors have an offset or a gain error; none for exact ones."""
+    cur = params.sensors.current if params.sensors is not None else None
+    if cur is None or not (cur.offset_a or cur.offset_b or cur.gain_a or cur.gain_b):
+        return []
+    return sensor_lines(params, v)
 
 
 def electrical_lines(params: DriveParams, v: np.ndarray) -> list[LineCurve]:

@@ -19,11 +19,11 @@ from typing import Any
 import numpy as np
 
 from ..analysis.campbell import (
-    FAMILIES,
     ExcitationLine,
     FamilyLine,
     LineFamily,
     campbell_diagram,
+    default_families,
     excitation_lines,
     family_lines,
 )
@@ -119,7 +119,7 @@ def analyse_resonance(
         raise RunError(f"the run shows no content of '{channel}' in the band of eigenfrequency {mode}")
     win = resp.window
     lines = list(excitation_lines() if lines is None else lines)
-    for fam in FAMILIES.values() if families is None else families:
+    for fam in default_families().values() if families is None else families:
         lines += family_lines(params, fam, np.zeros(1))[0]
     f_c = params.inverter.f_carrier
     tv = np.asarray(result.time_of("v"))
