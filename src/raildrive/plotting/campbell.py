@@ -303,7 +303,7 @@ def plot_campbell(
         pad_v = 0.15 * (max(sp) - min(sp)) + 1.0
         zx = (max(x_lo, min(sp) - pad_v), min(x_hi, max(sp) + pad_v))
         pad_f = max(0.01 * max(fq), max(fq) - min(fq))
-        zy = (min(fq) - pad_f, max(fq) + pad_f)
+        zy = (max(0.0, min(fq) - pad_f), max(fq) + pad_f)  # no negative frequencies
         zoom_rect = (0.745, 0.30, 0.185, 0.62)
         zpage = _Page(fig, zoom_rect, zx, zy)
         zax = fig.add_axes(zoom_rect)
@@ -338,7 +338,8 @@ def plot_campbell(
         handles.append(Line2D([], [], ls="", marker="^", mfc="none", mec="darkorange",
                               label=f"near miss (closest approach within {result.margin:.0%})"))
     handles.append(Line2D([], [], color="0.35", lw=1.2, label="eigenfrequency: mode, Hz, dominant element"))
-    fig.legend(handles=handles, loc="lower center", ncols=len(handles), fontsize=8, frameon=False)
+    # at most four entries a row, so that a legend of every family stays inside the figure
+    fig.legend(handles=handles, loc="lower center", ncols=min(len(handles), 4), fontsize=8, frameon=False)
 
     from ..io.figures import save_figure
 
