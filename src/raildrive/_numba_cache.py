@@ -19,7 +19,7 @@ _COMPILED_MODULES = ("_jit.py",)  # the compile options of the time loop
 #: How long a cold compilation of the kernel takes, as the command line tells the user: 52 s measured on
 #: the 2-core development machine with nothing else running (``raildrive bench --json`` ->
 #: ``compile_or_load_s``, docs/theory/simulation.md), several minutes of wall time when other work shares it.
-COMPILE_TIME = "about a minute, longer on a busy machine"
+COMPILE_TIME = "about two minutes, longer on a busy machine"
 
 def source_hash() -> str:
     """Short hash of the sources of the compiled packages and of the time loop's compile options."""
