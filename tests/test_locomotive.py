@@ -338,3 +338,36 @@ def test_the_run_summary_has_per_axle_metrics(full_torque_runs):
     assert m["max_abs_F_c"] == float(np.max(np.abs(r["F_c"])))
     # the leading axle is unloaded by the tractive effort, the last one loaded
     assert m["min_Q_W1_1"] < m["min_Q_W1_4"]
+
+
+def test_a_tractive_effort_step_rings_body_and_bogie_pitch_at_their_eigenfrequencies_in_the_full_run(params):
+    # The whole loop (four drives, creep, the body): the torque request steps from 4 to 8 kN·m per drive at 0.5 s
+    # (a fast torque rate so that it is a step); the car body and the leading bogie then ring in their own modes,
+    # the independent reference being the body model's eigenvalues (analysis.vehicle.body_modes).
+    from scipy.signal import find_peaks
+
+    from raildrive.analysis.vehicle import body_modes
+    from raildrive.models.body import body_model
+
+    r = simulate(params, load_scenario("locomotive-adhesion-loss", {
+        "duration": 10.5, "outputs.rate": 500.0, "solver.inverter": "averaged", "torque_request": 4000.0,
+        "events": [{"kind": "torque", "time": 0.5, "value": 8000.0}],
+        "parameters": {"locomotive.trailing_mass": 2080000.0, "control.torque_rate_max": 1.0e6}}))
+    late = r.time > 0.6
+    t = r.time[late]
+    modes = {m.name: m for m in body_modes(body_model(params))}
+
+    def peaks(sig, count):
+        sig = sig - np.polyval(np.polyfit(t, sig, 1), t)  # the slow drift of the speeding-up train out
+        n = 8 * sig.size
+        spec = np.abs(np.fft.rfft(sig * np.hanning(sig.size), n))
+        freq = np.fft.rfftfreq(n, t[1] - t[0])
+        idx, _ = find_peaks(spec)
+        return freq[idx[np.argsort(-spec[idx])][:count]]
+
+    def near(fr, name):  # within the mode's half-power half-width zeta f (0.11 Hz body, 0.44 Hz bogie pitch)
+        md = modes[name]
+        return abs(fr - md.damped_frequency_hz) < md.damping_ratio * md.frequency_hz
+
+    assert near(peaks(r["theta_b"][late], 1)[0], "body pitch")
+    assert any(near(fr, "bogie pitch (in phase)") for fr in peaks(r["theta_f1"][late], 4))
