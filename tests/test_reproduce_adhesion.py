@@ -100,7 +100,7 @@ def test_files_are_written(run):
 
 
 def test_done_criteria(run):
-    """The issue's 'done when': 0.1 s earlier, peak torsion at least halved, frequencies within 2 Hz, no alarm."""
+    """The reproduction's criteria: 0.1 s earlier, peak torsion at least halved, frequencies within 2 Hz, no alarm."""
     _, d = run
     assert d["reaction_advance_s"] >= 0.1
     assert d["improved"]["peak_torsion_rad"] <= 0.5 * d["standard"]["peak_torsion_rad"]

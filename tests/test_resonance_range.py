@@ -37,7 +37,7 @@ def test_the_85_percent_drive_meets_the_resonance_above_86_kmh(default, found):
     (v100,) = found.crossings_kmh[1.0]
     assert found.crossings_study_kmh[1.0] == [pytest.approx(v100)]
     assert v100 == pytest.approx(84.29, abs=0.01)
-    assert v85 == pytest.approx(92.0, abs=0.05)  # the "92 km/h instead of 84 km/h"
+    assert v85 == pytest.approx(92.0, abs=0.05)  # 92 km/h instead of the 84 km/h inside the study's range
     k0 = default.drivetrain.springs["k_R"].stiffness
     f5 = eigenfrequencies(with_overrides(default, {"drivetrain.springs.k_R.stiffness": 0.85 * k0}))[4]
     # by hand: f1 = 2.190 Hz/(m/s) v + 0.6015 Hz (test_campbell's hand values)
