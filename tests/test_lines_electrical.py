@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from raildrive.analysis.campbell import family_crossings, family_lines
 from raildrive.analysis.lines_electrical import (
-    crossing_speeds,
     dclink_lines,
     pwm_lines,
     sensor_lines,
@@ -60,17 +60,22 @@ def test_worked_example_200_kmh_six_step(params):
 
 
 def test_worked_example_crossings():
-    # async everywhere (today's default) with dead time, and six-step from 80 Hz on, as in the worked example
+    # async everywhere (today's default) with dead time, and six-step from 80 Hz on, as in the worked example;
+    # the crossings as the Campbell diagram finds them (grid sign changes refined by brentq)
     v = np.linspace(1.0, 200.0, 4000) * KMH
+
+    def crossing_speeds(p, label, f_mode):
+        lines, freqs = family_lines(p, pwm_lines, v)
+        k = next(i for i, ln in enumerate(lines) if ln.label == label)
+        return family_crossings(p, lines[k], freqs[k], v, f_mode)
+
     p_async = with_overrides(load_params(), {"inverter.dead_time": 15e-6})
-    c = {x.label: x for x in pwm_lines(p_async, v)}
-    assert crossing_speeds(c["f_PWM - 3f1"], v, 569.4)[0] / KMH == pytest.approx(84.4, abs=0.3)
-    assert crossing_speeds(c["dead time 6f1"], v, 315.0)[0] / KMH == pytest.approx(85.4, abs=0.3)
+    assert crossing_speeds(p_async, "f_PWM - 3f1", 569.4)[0] / KMH == pytest.approx(84.4, abs=0.3)
+    assert crossing_speeds(p_async, "dead time 6f1", 315.0)[0] / KMH == pytest.approx(85.4, abs=0.3)
     p_six = with_overrides(load_params(), {"inverter.pulse_schedule": [{"mode": "async", "f1_max": 80.0},
                                                                        {"mode": "six-step"}]})
-    c = {x.label: x for x in pwm_lines(p_six, v)}
-    assert crossing_speeds(c["six-step 12f1"], v, 1088.4)[0] / KMH == pytest.approx(147.6, abs=0.3)
-    assert crossing_speeds(c["six-step 18f1"], v, 2191.9)[0] / KMH == pytest.approx(198.2, abs=0.3)
+    assert crossing_speeds(p_six, "six-step 12f1", 1088.4)[0] / KMH == pytest.approx(147.6, abs=0.3)
+    assert crossing_speeds(p_six, "six-step 18f1", 2191.9)[0] / KMH == pytest.approx(198.2, abs=0.3)
 
 
 def test_sync_stage_lines_exist_only_in_its_range(params):

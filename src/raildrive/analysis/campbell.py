@@ -649,7 +649,7 @@ def _select_lines(
     return chosen, (np.array(freqs) if freqs else np.zeros((0, len(speeds))))
 
 
-def _family_crossings(
+def family_crossings(
     params: DriveParams, line: FamilyLine, fr: np.ndarray, speeds: np.ndarray, fe: float
 ) -> list[float]:
     """Speeds at which a family's line equals ``fe``: sign changes on the grid, refined by ``brentq``.
@@ -756,7 +756,7 @@ def campbell_diagram(
             else:
                 hits = [
                     (v, float(supply_frequency(params, v, torque)))
-                    for v in _family_crossings(params, ln, freqs[li], speeds, float(fe))
+                    for v in family_crossings(params, ln, freqs[li], speeds, float(fe))
                 ]
             for v, f1_star in hits:
                 found.append((v, numbers[mi], float(fe), float(f1_star), ln, elements[mi]))

@@ -129,14 +129,3 @@ def measured_sensor_lines(params: DriveParams, v: np.ndarray) -> list[LineCurve]
 def electrical_lines(params: DriveParams, v: np.ndarray) -> list[LineCurve]:
     """Every electrical family: pulse patterns, DC link, sensors."""
     return [*pwm_lines(params, v), *dclink_lines(params, v), *sensor_lines(params, v)]
-
-
-def crossing_speeds(curve: LineCurve, v: np.ndarray, f_mode: float) -> list[float]:
-    """Speeds (m/s) where a line crosses the constant frequency ``f_mode`` (Hz), linearly interpolated."""
-    f = curve.frequency_hz - f_mode
-    out = []
-    for k in range(len(v) - 1):
-        a, b = f[k], f[k + 1]
-        if np.isfinite(a) and np.isfinite(b) and a * b < 0:
-            out.append(float(v[k] - a * (v[k + 1] - v[k]) / (b - a)))
-    return out

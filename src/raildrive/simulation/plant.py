@@ -94,6 +94,17 @@ def supply_voltage(t, legs, d, pd, udc):
 
 
 @loop_njit(inline="always")
+def excited_mesh_pinion(P, d, r):
+    """Global mass of the pinion if spring ``r`` is drive ``d``'s gear mesh with an excitation on (transmission
+    error, stiffness variation, backlash: :func:`raildrive.models.gear_mesh.mesh_torque`), else -1: a linear
+    spring ``k delta + c delta'``."""
+    pd = P.pd
+    if r != P.idr[d, ID_MESH] or pd[d, PD_GM0 + GM_ON] == 0.0:
+        return -1
+    return P.sp_b[r] if pd[d, PD_GM0 + GM_PINION_B] != 0.0 else P.sp_a[r]
+
+
+@loop_njit(inline="always")
 def body_output(y, r, bo):
     """Output ``r`` of the body (:mod:`raildrive.models.body`'s ``output_names``) at state ``y``, without the
     input terms: ``out_c0[r] + sum out_val[r, t] y[out_idx[r, t]]``."""
@@ -245,8 +256,8 @@ def derivatives(t, y, dy, P, W):
             t_r = sp_k[r] * (sp_ba[r] * y[ang_of[a]] + sp_bb[r] * y[ang_of[b]]) + cd
             p_r = cd * dd
             if r == idr[d, ID_MESH]:
-                if pd[d, PD_GM0 + GM_ON] != 0.0:  # transmission error, stiffness variation, backlash
-                    pin = b if pd[d, PD_GM0 + GM_PINION_B] != 0.0 else a
+                pin = excited_mesh_pinion(P, d, r)
+                if pin >= 0:  # transmission error, stiffness variation, backlash
                     t_r, p_r = mesh_torque(sp_ba[r] * y[ang_of[a]] + sp_bb[r] * y[ang_of[b]], dd, y[ang_of[pin]],
                                            y[spd_of[pin]], sp_k[r], sp_c[r], pd, d, PD_GM0)
                 W.tmesh[d] = t_r

@@ -27,7 +27,7 @@ from ..control.layout import (
 from ..models.adhesion import creep_force_row
 from ..models.body import IN_ETA, IN_G_X, IN_G_Z, IN_R_TRAIN
 from ..models.creep_combined import polach_combined_row
-from ..models.gear_mesh import GM_ON, GM_PINION_B, mesh_potential, mesh_torque
+from ..models.gear_mesh import mesh_potential, mesh_torque
 from ..models.motor import currents, torque
 from ..models.vehicle import M_TOTAL, running_resistance
 from .layout import (
@@ -162,7 +162,7 @@ from .layout import (
     WK_SY,
     WK_VFAC,
 )
-from .plant import body_output, supply_voltage, wheel_load
+from .plant import body_output, excited_mesh_pinion, supply_voltage, wheel_load
 from .route import irregularity_inputs
 
 
@@ -193,10 +193,9 @@ def _spring_torque(y, P, d, r):
     """Torque of global spring ``r`` of drive ``d`` on its own side; the gear mesh's with its excitations."""
     tw = _spring_twist(y, P.ang_of, P, r)
     tw_dot = _spring_twist(y, P.spd_of, P, r)
-    pd = P.pd
-    if r == P.idr[d, ID_MESH] and pd[d, PD_GM0 + GM_ON] != 0.0:
-        pin = P.sp_b[r] if pd[d, PD_GM0 + GM_PINION_B] != 0.0 else P.sp_a[r]
-        t, _ = mesh_torque(tw, tw_dot, y[P.ang_of[pin]], y[P.spd_of[pin]], P.sp_k[r], P.sp_c[r], pd, d, PD_GM0)
+    pin = excited_mesh_pinion(P, d, r)
+    if pin >= 0:
+        t, _ = mesh_torque(tw, tw_dot, y[P.ang_of[pin]], y[P.spd_of[pin]], P.sp_k[r], P.sp_c[r], P.pd, d, PD_GM0)
         return t
     return P.sp_k[r] * tw + P.sp_c[r] * tw_dot
 
@@ -330,13 +329,12 @@ def record(t, y, row, P, C, B, W):
         s0 = idr[d, ID_SPRING0]
         for r in range(s0, s0 + idr[d, ID_NSPRING]):
             tw = _spring_twist(y, ang, P, r)
-            if r == idr[d, ID_MESH] and P.pd[d, PD_GM0 + GM_ON] != 0.0:  # the gear mesh with its excitations
-                pin = P.sp_b[r] if P.pd[d, PD_GM0 + GM_PINION_B] != 0.0 else P.sp_a[r]
+            pin = excited_mesh_pinion(P, d, r)
+            if pin >= 0:  # the gear mesh with its excitations
                 ep += mesh_potential(tw, y[ang[pin]], P.sp_k[r], P.pd, d, PD_GM0)
-                o[spring_col[r]] = _spring_torque(y, P, d, r)
             else:
                 ep += 0.5 * P.sp_k[r] * tw * tw
-                o[spring_col[r]] = P.sp_k[r] * tw + P.sp_c[r] * _spring_twist(y, spd, P, r)
+            o[spring_col[r]] = _spring_torque(y, P, d, r)
         o[c0 + DC_E_POT_CHAIN] = ep
         # what the protection sees (NaN while it is off): the detector's amplitude envelope, the reference speed
         o[c0 + DC_ENVELOPE] = math.sqrt(2.0 * cs[d, S_D_ENV]) if pc[d, D_EN] > 0.0 else math.nan
